@@ -45,8 +45,8 @@ async (options) => {
   if (!canvases.length) throw new Error("the render page has no canvas");
   const canvas = canvases.reduce((a, b) => (b.width * b.height > a.width * a.height ? b : a));
   const gl = canvas.getContext("webgl2") || canvas.getContext("webgl");
-  const kind = gl ? (typeof WebGL2RenderingContext !== "undefined" && gl instanceof WebGL2RenderingContext ? "webgl2" : "webgl")
-                  : (canvas.getContext("2d") ? "2d" : "none");
+  const isGL2 = typeof WebGL2RenderingContext !== "undefined" && gl instanceof WebGL2RenderingContext;
+  const kind = gl ? (isGL2 ? "webgl2" : "webgl") : (canvas.getContext("2d") ? "2d" : "none");
   window.__respiraCapture = { canvas, gl, kind };
   return { duration: info.duration, eventTime: info.eventTime ?? null, frames: info.frames,
            width: canvas.width, height: canvas.height, kind,
@@ -143,6 +143,10 @@ class RenderPage:
             raise PageError(f"opening {url}: HTTP {response.status}")
         self.page.set_default_timeout(READY_TIMEOUT_MS)
         try:
+            self.page.wait_for_function("window.respiraRender !== undefined", timeout=15_000)
+        except Exception:  # noqa: BLE001 - reported by OPEN_JS below, with the page's own error
+            pass
+        try:
             self.page.evaluate(OPEN_JS)
         except Exception as error:  # noqa: BLE001
             raise_page_error("the viewer's render mode did not become ready", error, self.errors)
@@ -157,9 +161,11 @@ class RenderPage:
         try:
             info = self.page.evaluate(STAGE_JS, options)
         except Exception as error:  # noqa: BLE001
-            raise_page_error(f"staging {options.get('state')} ({options.get('condition')})", error, self.errors)
-        staged = Staged(float(info["duration"]), None if info["eventTime"] is None else float(info["eventTime"]),
-                        int(info["frames"]), int(info["width"]), int(info["height"]), info["kind"])
+            label = f"{options.get('state')} ({options.get('condition')})"
+            raise_page_error(f"staging {label}", error, self.errors)
+        event = None if info["eventTime"] is None else float(info["eventTime"])
+        staged = Staged(float(info["duration"]), event, int(info["frames"]), int(info["width"]),
+                        int(info["height"]), info["kind"])
         if staged.kind == "none":
             raise PageError("the render page's canvas has no WebGL or 2D context")
         if (staged.width, staged.height) != (options["width"], options["height"]):

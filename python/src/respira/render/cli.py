@@ -34,12 +34,14 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--size", default=DEFAULT_SIZE, help=f"WIDTHxHEIGHT in pixels, even (default {DEFAULT_SIZE})")
+    p.add_argument("--size", default=DEFAULT_SIZE,
+                   help=f"WIDTHxHEIGHT in pixels, even (default {DEFAULT_SIZE})")
     p.add_argument("--fps", type=float, default=R.DEFAULT_FPS, help="frames per second (default 30)")
     p.add_argument("--seconds", type=float, default=None,
                    help="render only the first S seconds (default: the study's whole length)")
     p.add_argument("--seed", type=int, default=0, help="seed of the idle motion (default 0)")
-    p.add_argument("--no-idle", dest="idle", action="store_false", help="no idle motion (not as in the study)")
+    p.add_argument("--no-idle", dest="idle", action="store_false",
+                   help="no idle motion (not as in the study)")
     p.add_argument("--chromium", default=None,
                    help="the Chromium executable (default: $RESPIRA_CHROMIUM, /usr/bin/chromium, …)")
 
@@ -64,7 +66,8 @@ def parser() -> argparse.ArgumentParser:
     _common(sr)
     sv = ss.add_parser("verify", help="measure every video from its pixels and check it against its pattern")
     sv.add_argument("folder", type=Path, help="the folder of <state>_<condition>.mp4 videos")
-    sv.add_argument("--allow-short", action="store_true", help="accept videos shorter than the study's length")
+    sv.add_argument("--allow-short", action="store_true",
+                    help="accept videos shorter than the study's length")
     sv.add_argument("--states", default=None, help="only these states (comma-separated)")
     sv.add_argument("--plots", type=Path, default=None, help="write the measured signals as PNGs here")
     sv.add_argument("--json", action="store_true", help="print the results as JSON")
@@ -172,7 +175,7 @@ def _study_render(args) -> int:
     seconds = sum(v.job.duration for v in result.videos)
     print(f"respira: {len(result.videos)} videos ({seconds:g} s of video, {result.frames} frames at "
           f"{size[0]}x{size[1]}) in {result.elapsed:.1f} s → {result.folder}"
-          + (f"; pairs/, contact-sheet.png, plots/" if args.extras else ""), file=sys.stderr)
+          + ("; pairs/, contact-sheet.png, plots/" if args.extras else ""), file=sys.stderr)
     return EXIT_OK
 
 

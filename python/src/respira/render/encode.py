@@ -92,7 +92,8 @@ def prepare_output(path: str | os.PathLike) -> Path:
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as error:
-        raise RenderError(f"output: cannot create the folder {str(path.parent)!r} ({error.strerror})") from None
+        raise RenderError(f"output: cannot create the folder {str(path.parent)!r} "
+                          f"({error.strerror})") from None
     if not os.access(path.parent, os.W_OK):
         raise RenderError(f"output: the folder {str(path.parent)!r} is not writable")
     return path
@@ -190,7 +191,8 @@ class Encoder:
             os.replace(self.partial, self.path)
         except OSError as error:
             self._discard()
-            raise RenderError(f"{self.path}: cannot move the finished video in place ({error.strerror})") from None
+            raise RenderError(f"{self.path}: cannot move the finished video in place "
+                              f"({error.strerror})") from None
         return self.path
 
     def abort(self) -> None:

@@ -111,7 +111,8 @@ class Job:
         duration = state(self.state).duration
         seconds = self.seconds
         if seconds is not None:
-            if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or not math.isfinite(seconds):
+            if (isinstance(seconds, bool) or not isinstance(seconds, (int, float))
+                    or not math.isfinite(seconds)):
                 raise RenderError(f"seconds: {seconds!r} is not a number")
             if not 0 < seconds <= duration:
                 raise RenderError(f"seconds: {seconds:g} is outside (0, {duration:g}], "

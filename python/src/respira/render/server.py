@@ -177,7 +177,8 @@ class _Handler(BaseHTTPRequestHandler):
             data = file.read_bytes()
         except OSError:
             return self._send(HTTPStatus.NOT_FOUND, f"not found: {path}".encode())
-        ctype = MIME.get(file.suffix.lower()) or mimetypes.guess_type(file.name)[0] or "application/octet-stream"
+        ctype = (MIME.get(file.suffix.lower()) or mimetypes.guess_type(file.name)[0]
+                 or "application/octet-stream")
         self._send(HTTPStatus.OK, data, ctype)
 
     def do_POST(self):  # noqa: N802

@@ -172,7 +172,8 @@ def frame_at(video: Path, t: float) -> np.ndarray:
     """The RGB frame shown at ``t`` seconds (exact: decoded up to it)."""
     import imageio_ffmpeg
 
-    gen = imageio_ffmpeg.read_frames(str(video), pix_fmt="rgb24", output_params=["-ss", f"{t:.6f}", "-frames:v", "1"])
+    gen = imageio_ffmpeg.read_frames(str(video), pix_fmt="rgb24",
+                                     output_params=["-ss", f"{t:.6f}", "-frames:v", "1"])
     meta = next(gen)
     w, h = meta["size"]
     data = next(gen, None)
@@ -214,10 +215,11 @@ def contact_sheet(folder: Path, names: Sequence[str], path: Path) -> Path:
     cols = 2  # two states side by side
     rows = math.ceil(len(tiles) / cols)
     block_w = 3 * tw + 2 * gap
-    sheet = Image.new("RGB", (cols * block_w + (cols + 1) * 16, 40 + rows * (th + label_h + gap) + 8), (24, 26, 30))
+    size = (cols * block_w + (cols + 1) * 16, 40 + rows * (th + label_h + gap) + 8)
+    sheet = Image.new("RGB", size, (24, 26, 30))
     draw = ImageDraw.Draw(sheet)
-    draw.text((16, 10), "Respira stimuli: control | expressive | difference ×%g (the breathing alone), "
-              "at the moment the two volumes differ most" % DIFF_GAIN, font=font, fill=(235, 235, 235))
+    draw.text((16, 10), f"Respira stimuli: control | expressive | difference ×{DIFF_GAIN:g} (the breathing "
+              "alone), at the moment the two volumes differ most", font=font, fill=(235, 235, 235))
     for k, (n, t, imgs) in enumerate(tiles):
         r, c = divmod(k, cols)
         x0 = 16 + c * (block_w + 16)

@@ -4,15 +4,16 @@ For every ``<state>_<condition>.mp4`` of the folder (the names ``respira study r
 writes), and with nothing but the decoded pixels:
 
 1. **The chest.** Frames are decoded in grey at a working size (height ≤ 240 px) and blurred
-   a little (so that a moving edge changes its pixels in proportion to its displacement). The
-   search is limited to the frame's central band (the camera is aimed at the chest; the face
-   is above the band). When the folder has both videos of a state, the breathing pattern is
-   the first principal component of their *difference* frames: the two conditions show the
-   same face, head movements and idle motion at the same times (same seed), so the difference
-   is the breathing alone, and its main component is the image change per unit of lung volume
-   (the morph targets move the mesh linearly with their weights). Without a usable pair (a
-   missing control, or two identical videos) it is the first principal component of the video
-   itself (of the control's, when there is one), over the band's most changing pixels.
+   a little (so that a moving edge changes its pixels in proportion to its displacement); the
+   search is limited to the rows below the face (the camera is aimed at the chest). When the
+   folder has both videos of a state, the breathing pattern is the first principal component
+   of their *difference* frames: the two conditions show the same face, head movements and
+   idle motion at the same times (same seed), so the difference is the breathing alone, and
+   its main component is the image change per unit of lung volume (the morph targets move the
+   mesh linearly with their weights). Its weights are divided by each pixel's variance outside
+   the component (a matched filter: where idle motion is strong, pixels count less). Without a
+   usable pair (two identical videos, a missing one) another state's pair pattern is used
+   (same camera, same body), else the video's own first component.
 2. **The breathing signal** of each video is its frames' projection on that pattern (the
    pattern's sign is chosen so that the chest's silhouette grows with the signal: inspiration
    expands the chest), expressed in units of lung volume by the control video's range (it
@@ -27,7 +28,7 @@ writes), and with nothing but the decoded pixels:
 4. **Checks** against the pattern (``respira.curve.timeline`` of the state, condition and
    length): rate within ±:data:`RATE_TOLERANCE` breaths/min of the steady layer's (15 for
    every control video); every suspension of the pattern (a flat stretch of ≥ 0.8 s) seen as a
-   still period; no still period of ≥ 0.8 s where the pattern keeps breathing; the amplitude
+   still period; no still period where the pattern keeps breathing; the amplitude
    ratio within a factor :data:`AMPLITUDE_FACTOR` of the expected one; correlation with the
    expected curve ≥ :data:`MIN_SHAPE_R`; and the file: H.264, yuv420p, ``moov`` before ``mdat``
    (plays while loading), the study's length (shorter only with ``allow_short``).
@@ -205,7 +206,8 @@ def read_video(path: Path, height: int = WORK_HEIGHT) -> tuple[VideoInfo, np.nda
                            "-vf", f"scale={w}:{h}:flags=area,format=gray", "-f", "rawvideo", "-"],
                           stdin=subprocess.DEVNULL, capture_output=True)
     if proc.returncode != 0:
-        raise RenderError(f"{path}: ffmpeg could not decode it ({proc.stderr.decode(errors='replace').strip()})")
+        why = proc.stderr.decode(errors="replace").strip()
+        raise RenderError(f"{path}: ffmpeg could not decode it ({why})")
     data = np.frombuffer(proc.stdout, dtype=np.uint8)
     n = data.size // (w * h)
     frames = data[: n * w * h].reshape(n, h, w).astype(np.float32)
@@ -416,7 +418,8 @@ def measure_rate(t: np.ndarray, s: np.ndarray, start: float | None, share: float
     return Rate(None, "less than half a breath visible", troughs, peaks)
 
 
-def still_periods(t: np.ndarray, s: np.ndarray, fps: float, min_length: float = MIN_STILL) -> list[tuple[float, float]]:
+def still_periods(t: np.ndarray, s: np.ndarray, fps: float,
+                  min_length: float = MIN_STILL) -> list[tuple[float, float]]:
     """Stretches where the signal (volume units) moves slower than :data:`STILL_SPEED`."""
     if len(s) < 3:
         return []
@@ -463,7 +466,8 @@ class Result:
             "file": self.path.name, "state": self.state, "condition": self.condition, "ok": self.ok,
             "seconds": self.seconds, "fps": self.info.fps, "size": list(self.info.size),
             "pattern": self.pattern_source,
-            "rate": _r(self.rate.bpm), "rate_method": self.rate.method, "expected_rate": _r(self.expected_rate),
+            "rate": _r(self.rate.bpm), "rate_method": self.rate.method,
+            "expected_rate": _r(self.expected_rate),
             "amplitude": _r(self.amplitude), "expected_amplitude": _r(self.expected_amplitude),
             "still": [list(x) for x in self.still], "suspensions": [list(x) for x in self.suspensions],
             "shape_r": _r(self.shape_r),
@@ -581,11 +585,13 @@ def _judge(name: str, cond: str, path: Path, info: VideoInfo, ex: Expected, vol:
     elif rate.bpm is None:
         measurable = ideal.bpm is not None
         checks.append(Check("rate", not measurable,
-                            f"not measured: {rate.method}" + (" (the pattern shows it)" if measurable else "")))
+                            f"not measured: {rate.method}"
+                            + (" (the pattern shows it)" if measurable else "")))
     else:
         d = rate.bpm - ex.rate
         checks.append(Check("rate", abs(d) <= RATE_TOLERANCE,
-                            f"{rate.bpm:.1f} breaths/min ({rate.method}), expected {ex.rate:.1f} ± {RATE_TOLERANCE:g}"))
+                            f"{rate.bpm:.1f} breaths/min ({rate.method}), "
+                            f"expected {ex.rate:.1f} ± {RATE_TOLERANCE:g}"))
     # still periods
     still = still_periods(t, vol, info.fps)
     ideal_still = still_periods(t, want, info.fps)  # what this instrument sees on the pattern itself
@@ -600,7 +606,8 @@ def _judge(name: str, cond: str, path: Path, info: VideoInfo, ex: Expected, vol:
     for x in still:
         inside = sum(overlap(x, y) for y in allowed)
         if inside < 0.5 * (x[1] - x[0]):
-            checks.append(Check("stillness", False, f"still {x[0]:.2f}–{x[1]:.2f} s where the pattern breathes"))
+            checks.append(Check("stillness", False,
+                                f"still {x[0]:.2f}–{x[1]:.2f} s where the pattern breathes"))
     # amplitude relative to the control
     amp = want_amp = None
     if control_signal is not None and control_ex is not None and spread(control_signal) > 0:
@@ -609,7 +616,8 @@ def _judge(name: str, cond: str, path: Path, info: VideoInfo, ex: Expected, vol:
         if cond == "expressive":
             q = amp / want_amp if want_amp > 0 else math.inf
             checks.append(Check("amplitude", 1 / AMPLITUDE_FACTOR <= q <= AMPLITUDE_FACTOR,
-                                f"{amp:.2f}× the control, expected {want_amp:.2f}× (within ×{AMPLITUDE_FACTOR:g})"))
+                                f"{amp:.2f}× the control, expected {want_amp:.2f}× "
+                                f"(within ×{AMPLITUDE_FACTOR:g})"))
     return Result(path, name, cond, info, seconds, pattern.source, vol, rate, ex.rate, amp, want_amp,
                   still, ex.suspensions, r, checks, ex)
 
@@ -650,7 +658,8 @@ def _periods(xs: list[tuple[float, float]]) -> str:
 
 
 def table(results: list[Result]) -> str:
-    head = ("video", "length", "rate/bpm (want)", "amp×ctrl (want)", "still s (suspensions)", "shape r", "result")
+    head = ("video", "length", "rate/bpm (want)", "amp×ctrl (want)", "still s (suspensions)", "shape r",
+            "result")
     rows = []
     for r in results:
         rate = "—" if r.rate.bpm is None else f"{r.rate.bpm:.1f}"
@@ -692,7 +701,8 @@ def plot_results(results: list[Result], folder: str | Path) -> list[Path]:
         axes = fig.subplots(len(rs), 1, squeeze=False)[:, 0]
         for ax, r in zip(axes, rs, strict=True):
             n = min(len(r.signal), len(r.expect.t))
-            ax.plot(r.expect.t[:n], r.expect.volume[:n] * 100, color="0.55", lw=1.4, ls="--", label="expected volume")
+            ax.plot(r.expect.t[:n], r.expect.volume[:n] * 100, color="0.55", lw=1.4, ls="--",
+                    label="expected volume")
             ax.plot(r.expect.t[:n], r.signal[:n] * 100, color="C0" if r.condition == "control" else "C1",
                     lw=1.8, label="measured from the pixels")
             for a, b in r.still:
