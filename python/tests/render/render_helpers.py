@@ -1,0 +1,94 @@
+"""Helpers of the renderer's tests: the stand-in page, synthetic stimuli, the real viewer."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from respira import curve
+from respira.library import STATES
+from respira.render.encode import Encoder
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parents[2]
+STANDIN = HERE / "fixtures" / "standin" / "index.html"
+VIEWER_DIST = REPO / "viewer" / "dist"
+CHROMIUM = Path("/usr/bin/chromium")
+CI = os.environ.get("CI", "").lower() == "true"
+
+
+def make_standin(folder: Path, fps: float = 240.0) -> Path:
+    """The stand-in page and ``curves.json`` (every state's two timelines) in ``folder``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    shutil.copy(STANDIN, folder / "index.html")
+    curves = {}
+    for name in STATES:
+        for cond in ("control", "expressive"):
+            tl = curve.timeline(name, cond, fps=fps)
+            curves[f"{name}/{cond}"] = {
+                "fps": fps, "duration": tl.duration, "eventTime": tl.event_time,
+                "volume": np.round(tl.volume, 6).tolist(),
+                "chest": np.round(tl.weights["breathChest"], 6).tolist(),
+                "belly": np.round(tl.weights["breathBelly"], 6).tolist(),
+            }
+    (folder / "curves.json").write_text(json.dumps(curves), encoding="utf-8")
+    return folder
+
+
+@lru_cache(maxsize=4)
+def _grid(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
+    y, x = np.mgrid[0:h, 0:w].astype(np.float32)
+    return (x - w / 2) / (h / 2), (h / 2 - y) / (h / 2)
+
+
+def draw_figure(h: int, w: int, chest: float, belly: float, sway: float, blink: float) -> np.ndarray:
+    """One RGBA frame of a synthetic figure: a torso whose width follows the breathing weights,
+    a head and arms that sway (idle motion), on a flat background. Anti-aliased edges."""
+    u, v = _grid(h, w)
+
+    def inside(cx, cy, rx, ry):
+        d = (np.hypot((u - cx) / rx, (v - cy) / ry) - 1.0) * min(rx, ry) * (h / 2)
+        return np.clip(0.5 - d, 0.0, 1.0)
+
+    img = np.empty((h, w, 3), np.float32)
+    img[:] = (72, 76, 85)
+    skin = np.array([205, 160, 135], np.float32)
+    body = np.maximum(inside(0.0, -0.15, 0.42 + 0.03 * chest, 0.55 + 0.012 * chest),
+                      inside(0.0, -0.85, 0.38 + 0.025 * belly, 0.45))
+    shade = (0.8 + 0.2 * np.clip(1 - u, 0, 1))[..., None]
+    img = img * (1 - body[..., None]) + skin * shade * body[..., None]
+    for side in (-1, 1):
+        arm = inside(side * 0.69 + 0.01 * sway, -0.45, 0.09, 0.6)
+        img = img * (1 - arm[..., None]) + skin * 0.85 * arm[..., None]
+    head = inside(0.01 * sway, 0.72, 0.24, 0.3)
+    img = img * (1 - head[..., None]) + skin * head[..., None]
+    for side in (-1, 1):
+        eye = inside(side * 0.09 + 0.01 * sway, 0.78, 0.035, 0.03 * (1 - blink) + 0.003)
+        img = img * (1 - eye[..., None]) + 25 * eye[..., None]
+    out = np.empty((h, w, 4), np.uint8)
+    out[..., :3] = np.clip(img + 0.5, 0, 255).astype(np.uint8)
+    out[..., 3] = 255
+    return out
+
+
+def synthetic_video(path: Path, name: str, condition: str, *, size=(320, 240), fps: float = 30.0,
+                    seconds: float | None = None, as_condition: str | None = None) -> Path:
+    """A synthetic stimulus of ``name`` whose torso breathes as ``as_condition`` (default:
+    ``condition``) says, written to ``path`` by the renderer's encoder."""
+    w, h = size
+    tl = curve.timeline(name, as_condition or condition, seconds=seconds, fps=fps)
+    n = round(tl.seconds * fps)
+    with Encoder(path, w, h, fps) as enc:
+        for i in range(n):
+            t = i / fps
+            sway = np.sin(2 * np.pi * 0.23 * t) + 0.5 * np.sin(2 * np.pi * 0.61 * t + 1.0)
+            phase = t % 3.1
+            blink = np.sin(np.pi * phase / 0.15) if phase < 0.15 else 0.0
+            enc.write(draw_figure(h, w, tl.weights["breathChest"][i], tl.weights["breathBelly"][i],
+                                  sway, blink).tobytes())
+    return path

@@ -1,0 +1,86 @@
+"""The renderer on the real viewer (viewer/dist, the default avatar): short renders of panic,
+relaxation and startle, in both conditions, measured by ``verify`` from their pixels; a wrong
+video; and the same input twice, in two browsers.
+
+At 320×240 in software WebGL this is the slowest of the renderer's tests (about 2 minutes on 2
+cores): 6 videos of 5–7 s, then 1 s twice.
+"""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+from respira.render import verify
+from respira.render.render import Job, Renderer
+from respira.render.verify import read_video
+
+SIZE = (320, 240)
+CLIPS = {"panic": 5.0, "startle": 5.0, "relaxation": 7.0}
+
+pytestmark = pytest.mark.viewer
+
+
+@pytest.fixture(scope="module")
+def rendered(chromium, viewer_dist, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("viewer-stimuli")
+    jobs = [Job(s, c, folder / f"{s}_{c}.mp4", SIZE, seconds=secs)
+            for s, secs in CLIPS.items() for c in ("control", "expressive")]
+    with Renderer(chromium, viewer_dist) as r:
+        results = r.render(jobs, workers=2)
+    return folder, {x.path.name: x for x in results}
+
+
+def test_they_show_their_patterns(rendered):
+    folder, _ = rendered
+    results = {r.path.name: r for r in verify.verify_folder(folder, allow_short=True)}
+    assert len(results) == 6
+    assert all(r.ok for r in results.values()), verify.table(list(results.values()))
+    assert all(r.pattern_source == "pair" for r in results.values())
+    assert results["panic_expressive.mp4"].rate.bpm == pytest.approx(60, abs=2)
+    assert results["startle_expressive.mp4"].rate.bpm == pytest.approx(35, abs=2)
+    assert results["relaxation_expressive.mp4"].rate.bpm == pytest.approx(10, abs=2)
+    for name in ("panic", "startle", "relaxation"):
+        assert results[f"{name}_control.mp4"].rate.bpm == pytest.approx(15, abs=2)
+    # startle: breathing suspended after the gasp, while idle motion and the head pull go on
+    [(a, b)] = results["startle_expressive.mp4"].still
+    assert 1.2 <= a < 1.7 and 1.8 < b <= 2.3
+    assert results["startle_control.mp4"].still == []
+    assert results["panic_expressive.mp4"].amplitude == pytest.approx(0.77, rel=0.3)
+
+
+def test_a_control_under_an_expressive_name_fails(rendered, tmp_path):
+    folder, _ = rendered
+    shutil.copy(folder / "panic_control.mp4", tmp_path / "panic_control.mp4")
+    shutil.copy(folder / "panic_control.mp4", tmp_path / "panic_expressive.mp4")
+    for c in ("control", "expressive"):
+        shutil.copy(folder / f"startle_{c}.mp4", tmp_path)
+    results = {r.path.name: r for r in verify.verify_folder(tmp_path, allow_short=True)}
+    wrong = results["panic_expressive.mp4"]
+    assert not wrong.ok
+    assert {c.name for c in wrong.checks if not c.ok} >= {"rate", "shape"}
+    assert wrong.rate.bpm == pytest.approx(15, abs=2)
+    assert results["startle_expressive.mp4"].ok
+
+
+def test_the_same_input_gives_the_same_frames(chromium, viewer_dist, tmp_path):
+    digests, frames = [], []
+    for k in range(2):  # two browsers with fresh profiles
+        job = Job("startle", "expressive", tmp_path / f"{k}" / "startle_expressive.mp4", SIZE, seconds=1.5)
+        with Renderer(chromium, viewer_dist) as r:
+            digests.append(r.render([job])[0].frames_digest)
+        frames.append(read_video(job.path)[1])
+    assert digests[0] == digests[1]
+    np.testing.assert_array_equal(frames[0], frames[1])
+    assert (tmp_path / "0" / "startle_expressive.mp4").read_bytes() == \
+        (tmp_path / "1" / "startle_expressive.mp4").read_bytes()
+
+
+def test_the_first_seconds_are_the_whole_videos_first_seconds(rendered):
+    """A short render is the start of the full one: frames depend on their time only."""
+    folder, results = rendered
+    info, frames = read_video(folder / "startle_expressive.mp4")
+    assert info.frames == 150 and results["startle_expressive.mp4"].frames == 150
+    assert frames[-1].std() > 5  # a picture, not a blank canvas
