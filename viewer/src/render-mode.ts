@@ -14,6 +14,7 @@
 
 import { FaceDriver, AVATAR_URL, loadUrl, type Character } from "./character.js";
 import { CHOICES, CONDITIONS, FACE_UNITS, type Condition } from "./presets.js";
+import { CpuMorph } from "./cpu-morph.js";
 import { Stage3D } from "./scene.js";
 import { Performance } from "./staging.js";
 
@@ -34,11 +35,17 @@ export interface Staged {
   frames: number;
 }
 
+/** `present: false` draws without waiting for the page to show the picture: for reading the
+ * canvas's pixels (`gl.readPixels`, which waits for the drawing itself), not for screenshots. */
+export interface FrameOptions {
+  present?: boolean;
+}
+
 export interface RespiraRender {
   ready: Promise<void>;
   stage(options: StageOptions): Promise<Staged>;
   seek(t: number): Promise<void>;
-  frame(): Promise<void>;
+  frame(options?: FrameOptions): Promise<void>;
   state(): { time: number; volume: number; weights: Record<string, number> };
 }
 
@@ -92,6 +99,19 @@ function checkOptions(o: unknown): Required<Omit<StageOptions, "model">> & { mod
   };
 }
 
+function checkFrame(how: unknown): boolean {
+  if (how === undefined) return true;
+  if (typeof how !== "object" || how === null || Array.isArray(how)) {
+    throw new Error(`respiraRender.frame: options: ${JSON.stringify(how) ?? String(how)} is not an object`);
+  }
+  const r = how as Record<string, unknown>;
+  for (const k of Object.keys(r)) if (k !== "present") throw new Error(`respiraRender.frame: ${k}: unknown option (expected present)`);
+  if (r.present !== undefined && typeof r.present !== "boolean") {
+    throw new Error(`respiraRender.frame: present: ${JSON.stringify(r.present)} is not true or false`);
+  }
+  return r.present !== false;
+}
+
 function nextFrame(): Promise<void> {
   return new Promise((resolve) => {
     let done = false;
@@ -121,6 +141,8 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
   let character: Character | null = null;
   /** Steps taken on the grid (time = step / fps), or −1 when the time is off the grid. */
   let step = 0;
+  /** Per character: its morph targets, blended on the CPU (cpu-morph.ts). */
+  const blends = new Map<Character, CpuMorph[]>();
   let busy: Promise<unknown> = Promise.resolve();
 
   const ready = load(AVATAR_URL).then(
@@ -144,7 +166,10 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
   }
 
   function show(): void {
-    if (perf && character && driver) perf.applyTo(character, driver);
+    if (perf && character && driver) {
+      perf.applyTo(character, driver);
+      for (const b of blends.get(character) ?? []) b.update();
+    }
   }
 
   const api: RespiraRender = {
@@ -158,6 +183,7 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
         character = c;
         stage3d.setCharacter(c);
       }
+      if (!blends.has(c)) blends.set(c, CpuMorph.bake(c.root));
       driver = new FaceDriver(c);
       options = o;
       c.rig.reset();
@@ -193,11 +219,14 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
       }
       show();
     }),
-    frame: () => serial(async () => {
+    frame: (how) => serial(async () => {
       if (!options) throw new Error("respiraRender.frame: call stage() first");
+      const present = checkFrame(how);
       stage3d.render();
-      stage3d.renderer.getContext().finish();
-      await nextFrame();
+      if (present) {
+        stage3d.renderer.getContext().finish();
+        await nextFrame();
+      }
     }),
     state: () => {
       if (!perf) return { time: 0, volume: 0, weights: {} };

@@ -270,11 +270,13 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
-#: Command groups with their own parsers: ``respira study …`` and ``respira avatar …``.
+#: Command groups with their own parsers: ``respira study …``, ``respira avatar …``, ``respira view``
+#: and ``respira render``.
 GROUPS = {
     "study": "the perception study: serve the survey, export ratings, simulate data, analyze (Table 2)",
     "avatar": "the default virtual human: build it; add breathing targets to any rigged avatar",
     "view": "serve the live viewer (the character breathing in each pattern) on 127.0.0.1:8000",
+    "render": "render one stimulus (a state, control or expressive) to an H.264 MP4",
 }
 
 
@@ -287,6 +289,10 @@ def _group(name: str, argv: list[str]) -> int:
         from .viewer.cli import main as view
 
         return view(argv)
+    if name == "render" or argv[:1] in (["render"], ["verify"]):
+        from .render.cli import main as render
+
+        return render([name, *argv])
     if argv[:1] in (["serve"], ["export"], ["placeholders"]):
         from .survey.cli import main as survey
 

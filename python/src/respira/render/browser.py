@@ -3,8 +3,15 @@
 The browser is the system's Chromium (Debian's ``chromium`` package), never a browser
 downloaded by ``playwright install``. It is found, in this order: the ``--chromium`` option,
 ``$RESPIRA_CHROMIUM``, then ``/usr/bin/chromium``, ``/usr/bin/chromium-browser``,
-``/snap/bin/chromium``. WebGL runs on SwiftShader (ANGLE's CPU rasteriser), so rendering needs
-no GPU and gives the same pixels on every run.
+``/snap/bin/chromium``.
+
+WebGL runs on a CPU rasteriser, so rendering needs no GPU and gives the same pixels on every
+run (of the same browser, rasteriser and inputs). Two are known (:data:`GL`): **llvmpipe**
+(Mesa's, through ANGLE's OpenGL-ES-on-EGL backend; Debian's ``libegl-mesa0`` and
+``libgl1-mesa-dri``), the default — about three times as fast as the other on the viewer's
+scene — and **swiftshader** (Chromium's own, always there). ``$RESPIRA_GL`` or the ``gl``
+argument chooses; the browser is asked which one it got, and a mismatch (Mesa's EGL missing,
+say) is an error that says what to install, rather than a silent switch to other pixels.
 
     with Browser.launch() as browser:
         page = browser.new_page(640, 480)
@@ -21,12 +28,17 @@ from pathlib import Path
 from .errors import BrowserNotFound, PageError, RenderError
 
 ENV = "RESPIRA_CHROMIUM"
+ENV_GL = "RESPIRA_GL"
+#: The CPU rasterisers: Chromium's flags for each, and what its WebGL renderer string contains.
+GL = {
+    "llvmpipe": (("--use-gl=angle", "--use-angle=gl-egl"), "llvmpipe"),
+    "swiftshader": (("--use-angle=swiftshader", "--enable-unsafe-swiftshader"), "SwiftShader"),
+}
+DEFAULT_GL = "llvmpipe"
 CANDIDATES = ("/usr/bin/chromium", "/usr/bin/chromium-browser", "/snap/bin/chromium")
 ARGS = (
     "--headless=new",
     "--no-sandbox",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
     "--ignore-gpu-blocklist",
     "--disable-quic",
     "--no-first-run",
@@ -109,22 +121,45 @@ def find_chromium(option: str | os.PathLike | None = None) -> Path:
     )
 
 
+def check_gl(name: str | None) -> str:
+    """The rasteriser to use: ``name``, else ``$RESPIRA_GL``, else :data:`DEFAULT_GL`."""
+    where = "gl"
+    if not name:
+        name, where = os.environ.get(ENV_GL, "").strip(), f"${ENV_GL}"
+    if not name:
+        return DEFAULT_GL
+    if name not in GL:
+        raise RenderError(f"{where}: {name!r} is not one of {', '.join(GL)}")
+    return name
+
+
+RENDERER_JS = """() => {
+  const gl = document.createElement("canvas").getContext("webgl2");
+  if (!gl) return null;
+  const info = gl.getExtension("WEBGL_debug_renderer_info");
+  return gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER);
+}"""
+
+
 class Browser:
     """A headless Chromium with a fresh profile, driven by Playwright's sync API.
 
     Use as a context manager (or call :meth:`close`): the profile folder is removed on close.
     """
 
-    def __init__(self, executable: Path, pw, context, profile: str):
+    def __init__(self, executable: Path, pw, context, profile: str, gl: str = DEFAULT_GL):
         self.executable = executable
+        self.gl = gl
+        self.renderer = "?"
         self._pw = pw
         self._context = context
         self._profile = profile
         self._pages: list = []
 
     @classmethod
-    def launch(cls, chromium: str | os.PathLike | None = None) -> Browser:
+    def launch(cls, chromium: str | os.PathLike | None = None, gl: str | None = None) -> Browser:
         executable = find_chromium(chromium)
+        gl = check_gl(gl)
         try:
             from playwright.sync_api import Error as PlaywrightError
         except ImportError as error:  # pragma: no cover - playwright is a dependency
@@ -135,7 +170,7 @@ class Browser:
             # headless=True also makes Playwright pass its own --headless; ARGS repeat it as
             # --headless=new (the only headless mode of current Chromium builds)
             context = pw.chromium.launch_persistent_context(
-                profile, executable_path=str(executable), headless=True, args=list(ARGS),
+                profile, executable_path=str(executable), headless=True, args=[*ARGS, *GL[gl][0]],
                 viewport={"width": 640, "height": 480}, device_scale_factor=1,
                 timeout=LAUNCH_TIMEOUT_MS,
             )
@@ -148,7 +183,28 @@ class Browser:
             _Driver.release()
             shutil.rmtree(profile, ignore_errors=True)
             raise
-        return cls(executable, pw, context, profile)
+        browser = cls(executable, pw, context, profile, gl)
+        try:
+            browser.renderer = browser._webgl_renderer()
+        except BaseException:
+            browser.close()
+            raise
+        return browser
+
+    def _webgl_renderer(self) -> str:
+        """Ask a blank page which WebGL renderer it has; RenderError unless the one wanted."""
+        page = self._context.new_page()
+        try:
+            renderer = page.evaluate(RENDERER_JS)
+        finally:
+            page.close()
+        if not renderer:
+            raise RenderError(f"chromium {self.executable} has no WebGL 2 (with --gl {self.gl})")
+        if GL[self.gl][1].lower() not in renderer.lower():
+            fix = (" (install Mesa's EGL: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri), or "
+                   "render with --gl swiftshader" if self.gl == "llvmpipe" else "")
+            raise RenderError(f"chromium's WebGL is {renderer!r}, not {self.gl}{fix}")
+        return renderer
 
     @property
     def version(self) -> str:

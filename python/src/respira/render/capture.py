@@ -79,7 +79,7 @@ LOOP_JS = """
     const pending = [];
     for (let i = first; i < first + count && !failure; i++) {
       await R.seek(i / fps);
-      await R.frame();
+      await R.frame({ present: false }); // drawn; readPixels waits for it
       if (canvas.width !== w || canvas.height !== h) {
         throw new Error(`the canvas changed size to ${canvas.width}x${canvas.height} at frame ${i}`);
       }

@@ -1,9 +1,10 @@
 """The renderer's commands (``respira render``, ``respira study render|verify``).
 
     respira render STATE [--condition control|expressive] [-o FILE.mp4] [--size WxH] [--fps N]
-                         [--seconds S] [--seed N] [--no-idle] [--chromium PATH]
+                         [--seconds S] [--seed N] [--no-idle] [--chromium PATH] [--gl NAME]
     respira study render [--out DIR] [--size WxH] [--fps N] [--workers N] [--states a,b,…]
                          [--seconds S] [--seed N] [--no-idle] [--no-extras] [--chromium PATH]
+                         [--gl llvmpipe|swiftshader]
     respira study verify DIR [--allow-short] [--states a,b,…] [--plots DIR] [--json]
 
 :func:`main` takes the arguments after ``respira`` (``["render", "panic", …]`` or
@@ -22,6 +23,7 @@ from pathlib import Path
 
 from ..errors import RespiraError
 from . import render as R
+from .browser import GL
 from .errors import RenderError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -44,6 +46,8 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="no idle motion (not as in the study)")
     p.add_argument("--chromium", default=None,
                    help="the Chromium executable (default: $RESPIRA_CHROMIUM, /usr/bin/chromium, …)")
+    p.add_argument("--gl", default=None, choices=tuple(GL),
+                   help="the CPU rasteriser of WebGL (default: $RESPIRA_GL, else llvmpipe)")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -150,7 +154,7 @@ def _render(args) -> int:
     job = job.checked()
     progress = ProgressLine(total_frames=job.frames)
     try:
-        R.render_one(job, chromium=args.chromium, progress=progress)
+        R.render_one(job, chromium=args.chromium, gl=args.gl, progress=progress)
     finally:
         progress.finish()
     return EXIT_OK
@@ -168,7 +172,7 @@ def _study_render(args) -> int:
     progress = ProgressLine(total_frames=sum(j.frames for j in jobs))
     try:
         result = render_study(args.out, size=size, fps=args.fps, states=states, seconds=args.seconds,
-                              seed=args.seed, idle=args.idle, workers=args.workers, chromium=args.chromium,
+                              seed=args.seed, idle=args.idle, workers=args.workers, chromium=args.chromium, gl=args.gl,
                               extras=args.extras, progress=progress, note=progress.note)
     finally:
         progress.finish()

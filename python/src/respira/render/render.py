@@ -26,7 +26,7 @@ from pathlib import Path
 
 from ..errors import UnknownNameError
 from ..library import STATES, state
-from .browser import Browser
+from .browser import Browser, check_gl
 from .capture import Capture, Progress, RenderPage, Staged
 from .encode import Encoder, check_space, estimate_bytes, prepare_output
 from .errors import PageError, RenderError
@@ -199,10 +199,12 @@ class _Running:
 class Renderer:
     """The server and the browser of a render session (use as a context manager)."""
 
-    def __init__(self, chromium: str | os.PathLike | None = None, dist: str | os.PathLike | None = None):
+    def __init__(self, chromium: str | os.PathLike | None = None, dist: str | os.PathLike | None = None,
+                 gl: str | None = None):
+        gl = check_gl(gl)
         self.server = RenderServer(dist)  # ViewerNotFound before the browser starts
         try:
-            self.browser = Browser.launch(chromium)
+            self.browser = Browser.launch(chromium, gl)
         except BaseException:
             self.server.close()
             raise
@@ -309,9 +311,9 @@ def _check_staged(job: Job, staged: Staged) -> None:
 
 
 def render_one(job: Job, *, chromium: str | os.PathLike | None = None, dist: str | os.PathLike | None = None,
-               progress: ProgressFn | None = None) -> Rendered:
+               gl: str | None = None, progress: ProgressFn | None = None) -> Rendered:
     """Check ``job``, start a renderer, render it, stop."""
     job = job.checked()
     check_disk([job])
-    with Renderer(chromium, dist) as r:
+    with Renderer(chromium, dist, gl) as r:
         return r.render([job], progress=progress)[0]

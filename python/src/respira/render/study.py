@@ -82,7 +82,7 @@ def study_jobs(out: Path, *, size: tuple[int, int] = DEFAULT_SIZE, fps: float = 
 def render_study(out: str | os.PathLike = DEFAULT_OUT, *, size: tuple[int, int] = DEFAULT_SIZE,
                  fps: float = DEFAULT_FPS, states: Sequence[str] | None = None, seconds: float | None = None,
                  seed: int = 0, idle: bool = True, workers: int = 2, chromium: str | None = None,
-                 dist: str | None = None, extras: bool = True,
+                 dist: str | None = None, gl: str | None = None, extras: bool = True,
                  progress: Callable[[Event], None] | None = None,
                  note: Callable[[str], None] | None = None) -> StudyResult:
     """Render the study's stimuli into ``out`` (see the module's documentation)."""
@@ -94,9 +94,10 @@ def render_study(out: str | os.PathLike = DEFAULT_OUT, *, size: tuple[int, int] 
     # the videos, the pairs (twice the width) and some room for the rest
     need = sum(estimate_bytes(w, h, j.duration) for j in jobs) * (2 if extras else 1)
     check_space(out, need)
-    with Renderer(chromium, dist) as renderer:
+    with Renderer(chromium, dist, gl) as renderer:
         videos = renderer.render(jobs, workers=workers, progress=progress)
         browser = renderer.browser.version
+        webgl = renderer.browser.renderer
     by_key = {(v.job.state, v.job.condition): v for v in videos}
     names = [n for n in STATES if (n, "control") in by_key]
     pairs: list[Path] = []
@@ -112,7 +113,7 @@ def render_study(out: str | os.PathLike = DEFAULT_OUT, *, size: tuple[int, int] 
         plots = volume_plots(names, out / "plots", seconds=seconds)
     videos = [by_key[n, c] for n in names for c in CONDITIONS]
     write_manifest(out / "manifest.json", videos, size=jobs[0].size, fps=jobs[0].fps, seed=seed, idle=idle,
-                   browser=browser)
+                   browser=browser, webgl=webgl)
     return StudyResult(out, videos, pairs, sheet, plots, time.perf_counter() - t0)
 
 

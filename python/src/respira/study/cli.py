@@ -110,9 +110,21 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: {message} (see {self.prog} --help)\n")
 
 
+#: ``respira study`` commands of other modules (respira.survey.cli, respira.render.cli).
+OTHERS = {
+    "serve": "run the online survey (anonymous, save and resume) on the rendered stimuli",
+    "export": "the survey's ratings as CSV or JSON (long format)",
+    "placeholders": "stand-in stimuli for trying the survey without rendering",
+    "render": "render the 28 stimuli (H.264 MP4), side-by-side pairs, contact sheet, volume plots",
+    "verify": "measure each rendered video from its pixels and check it against its pattern",
+}
+
+
 def parser(prog: str = "respira study") -> argparse.ArgumentParser:
     p = _Parser(prog=prog, description="The study of the paper: analyse ratings (Table 2), simulate data.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
+    for name, summary in OTHERS.items():  # dispatched by respira.cli before parsing; listed for --help
+        sub.add_parser(name, help=summary, add_help=False)
 
     a = sub.add_parser("analyze", help="Table 2 from the survey's ratings CSV (+ report with -o)",
                        description="Per state: mean (SD) per condition, normality (Lilliefors K-S, "
