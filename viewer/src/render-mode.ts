@@ -14,7 +14,7 @@
 
 import { FaceDriver, AVATAR_URL, loadUrl, type Character } from "./character.js";
 import { CHOICES, CONDITIONS, FACE_UNITS, type Condition } from "./presets.js";
-import { CpuMorph } from "./cpu-morph.js";
+import { CpuDeform } from "./cpu-deform.js";
 import { Stage3D } from "./scene.js";
 import { Performance } from "./staging.js";
 
@@ -35,17 +35,22 @@ export interface Staged {
   frames: number;
 }
 
-/** `present: false` draws without waiting for the page to show the picture: for reading the
- * canvas's pixels (`gl.readPixels`, which waits for the drawing itself), not for screenshots. */
+/**
+ * `frame()` draws the picture and waits until the page shows it (for screenshots).
+ * `present: false` draws without waiting. `read: "yuv420p"` draws the picture into a render
+ * target instead and resolves to its bytes as one yuv420p video frame (BT.709, limited range;
+ * the Y plane then U and V, rows top to bottom: yuv.ts) — the offline renderer's frames.
+ */
 export interface FrameOptions {
   present?: boolean;
+  read?: "yuv420p";
 }
 
 export interface RespiraRender {
   ready: Promise<void>;
   stage(options: StageOptions): Promise<Staged>;
   seek(t: number): Promise<void>;
-  frame(options?: FrameOptions): Promise<void>;
+  frame(options?: FrameOptions): Promise<Uint8Array | void>;
   state(): { time: number; volume: number; weights: Record<string, number> };
 }
 
@@ -99,17 +104,16 @@ function checkOptions(o: unknown): Required<Omit<StageOptions, "model">> & { mod
   };
 }
 
-function checkFrame(how: unknown): boolean {
-  if (how === undefined) return true;
-  if (typeof how !== "object" || how === null || Array.isArray(how)) {
-    throw new Error(`respiraRender.frame: options: ${JSON.stringify(how) ?? String(how)} is not an object`);
-  }
+function checkFrame(how: unknown): { present: boolean; read: "yuv420p" | null } {
+  if (how === undefined) return { present: true, read: null };
+  const bad = (m: string): never => { throw new Error(`respiraRender.frame: ${m}`); };
+  if (typeof how !== "object" || how === null || Array.isArray(how)) bad(`options: ${JSON.stringify(how) ?? String(how)} is not an object`);
   const r = how as Record<string, unknown>;
-  for (const k of Object.keys(r)) if (k !== "present") throw new Error(`respiraRender.frame: ${k}: unknown option (expected present)`);
-  if (r.present !== undefined && typeof r.present !== "boolean") {
-    throw new Error(`respiraRender.frame: present: ${JSON.stringify(r.present)} is not true or false`);
-  }
-  return r.present !== false;
+  for (const k of Object.keys(r)) if (k !== "present" && k !== "read") bad(`${k}: unknown option (expected present, read)`);
+  if (r.present !== undefined && typeof r.present !== "boolean") bad(`present: ${JSON.stringify(r.present)} is not true or false`);
+  if (r.read !== undefined && r.read !== "yuv420p") bad(`read: ${JSON.stringify(r.read)} is not "yuv420p"`);
+  if (r.read !== undefined && r.present === true) bad("read and present: true cannot be combined (a read frame is not shown)");
+  return { present: r.read === undefined && r.present !== false, read: r.read === undefined ? null : "yuv420p" };
 }
 
 function nextFrame(): Promise<void> {
@@ -124,7 +128,7 @@ function nextFrame(): Promise<void> {
 /** Start the render mode on `canvas`; installs `window.respiraRender`. */
 export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
   document.body.classList.add("render-mode");
-  const stage3d = new Stage3D(canvas, true);
+  const stage3d = new Stage3D(canvas, true, "fxaa");
   const models = new Map<string, Promise<Character>>();
   const load = (url: string) => {
     let p = models.get(url);
@@ -141,8 +145,8 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
   let character: Character | null = null;
   /** Steps taken on the grid (time = step / fps), or −1 when the time is off the grid. */
   let step = 0;
-  /** Per character: its morph targets, blended on the CPU (cpu-morph.ts). */
-  const blends = new Map<Character, CpuMorph[]>();
+  /** Per character: its meshes, deformed on the CPU (cpu-deform.ts). */
+  const deforms = new Map<Character, CpuDeform[]>();
   let busy: Promise<unknown> = Promise.resolve();
 
   const ready = load(AVATAR_URL).then(
@@ -168,7 +172,8 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
   function show(): void {
     if (perf && character && driver) {
       perf.applyTo(character, driver);
-      for (const b of blends.get(character) ?? []) b.update();
+      character.root.updateMatrixWorld(true);
+      for (const d of deforms.get(character) ?? []) d.update();
     }
   }
 
@@ -183,7 +188,7 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
         character = c;
         stage3d.setCharacter(c);
       }
-      if (!blends.has(c)) blends.set(c, CpuMorph.bake(c.root));
+      if (!deforms.has(c)) deforms.set(c, CpuDeform.bake(c.root));
       driver = new FaceDriver(c);
       options = o;
       c.rig.reset();
@@ -219,14 +224,16 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
       }
       show();
     }),
-    frame: (how) => serial(async () => {
+    frame: (how) => serial(async (): Promise<Uint8Array | void> => {
       if (!options) throw new Error("respiraRender.frame: call stage() first");
-      const present = checkFrame(how);
+      const { present, read } = checkFrame(how);
+      if (read) return stage3d.capture();
       stage3d.render();
       if (present) {
         stage3d.renderer.getContext().finish();
         await nextFrame();
       }
+      return undefined;
     }),
     state: () => {
       if (!perf) return { time: 0, volume: 0, weights: {} };

@@ -8,9 +8,13 @@
  */
 
 import {
-  Color, DirectionalLight, HemisphereLight, NeutralToneMapping, PerspectiveCamera, Scene, SRGBColorSpace,
-  Vector3, WebGLRenderer,
+  Color, DirectionalLight, FramebufferTexture, HemisphereLight, LinearFilter, NeutralToneMapping,
+  PerspectiveCamera, Scene, SRGBColorSpace, UnsignedByteType, Vector3, WebGLRenderer, WebGLRenderTarget,
+  type Texture,
 } from "three";
+
+import { Fxaa } from "./fxaa.js";
+import { Yuv420p } from "./yuv.js";
 
 import type { Character } from "./character.js";
 
@@ -30,6 +34,13 @@ export interface Insets {
   bottom: number;
 }
 
+/**
+ * How edges are smoothed: `msaa`, the canvas's own multisampling (the live viewer: free on a
+ * GPU); `fxaa`, no multisampling and a light FXAA pass over the finished picture (fxaa.ts; the
+ * render mode: in a CPU rasteriser multisampling costs as much again as the whole scene).
+ */
+export type Antialias = "msaa" | "fxaa";
+
 export class Stage3D {
   readonly renderer: WebGLRenderer;
   readonly scene = new Scene();
@@ -42,9 +53,16 @@ export class Stage3D {
   private height = 1;
   private insets: Insets = { right: 0, bottom: 0 };
   private target = new Vector3();
+  private readonly fxaa: Fxaa | null;
+  /** For {@link Stage3D.capture}: the finished picture (after FXAA, or copied), and its conversion. */
+  private picture: WebGLRenderTarget | FramebufferTexture | null = null;
+  private yuv: Yuv420p | null = null;
 
-  constructor(canvas: HTMLCanvasElement, preserveDrawingBuffer: boolean) {
-    this.renderer = new WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer, powerPreference: "high-performance" });
+  constructor(canvas: HTMLCanvasElement, preserveDrawingBuffer: boolean, antialias: Antialias = "msaa") {
+    this.renderer = new WebGLRenderer({
+      canvas, antialias: antialias === "msaa", preserveDrawingBuffer, powerPreference: "high-performance",
+    });
+    this.fxaa = antialias === "fxaa" ? new Fxaa() : null;
     this.renderer.outputColorSpace = SRGBColorSpace;
     this.renderer.toneMapping = NeutralToneMapping;
     this.renderer.toneMappingExposure = 1.0;
@@ -131,5 +149,39 @@ export class Stage3D {
 
   render(): void {
     this.renderer.render(this.scene, this.camera);
+    this.fxaa?.apply(this.renderer);
+  }
+
+  /**
+   * Draw the picture and return it as the bytes of a yuv420p frame (yuv.ts; the offline
+   * renderer's frames). The finished picture goes to a render target, not to the canvas (which
+   * is left with the scene before antialiasing).
+   */
+  capture(): Uint8Array {
+    const r = this.renderer;
+    const w = r.domElement.width, h = r.domElement.height;
+    r.render(this.scene, this.camera);
+    let picture: Texture;
+    if (this.fxaa) {
+      if (!(this.picture instanceof WebGLRenderTarget) || this.picture.width !== w || this.picture.height !== h) {
+        this.picture?.dispose();
+        this.picture = new WebGLRenderTarget(w, h, {
+          type: UnsignedByteType, minFilter: LinearFilter, magFilter: LinearFilter, depthBuffer: false,
+          generateMipmaps: false,
+        });
+      }
+      this.fxaa.apply(r, this.picture);
+      picture = this.picture.texture;
+    } else {
+      if (!(this.picture instanceof FramebufferTexture) || this.picture.image.width !== w || this.picture.image.height !== h) {
+        this.picture?.dispose();
+        this.picture = new FramebufferTexture(w, h);
+        this.picture.minFilter = this.picture.magFilter = LinearFilter; // yuv.ts's chroma taps
+      }
+      r.copyFramebufferToTexture(this.picture);
+      picture = this.picture;
+    }
+    this.yuv ??= new Yuv420p();
+    return this.yuv.read(r, picture, w, h);
   }
 }

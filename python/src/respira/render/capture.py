@@ -1,12 +1,12 @@
 """Capturing frames from the viewer's render mode (``/?mode=render``).
 
 The page exposes ``window.respiraRender`` (docs/render-mode.md): ``ready``, ``stage(options)``
-→ ``{duration, eventTime, frames}``, ``seek(t)``, ``frame()``. The whole frame loop runs in
-the page, in one ``page.evaluate``: for i = first … first+count−1 it seeks to t = i/fps, draws,
-reads the canvas's pixels (``gl.readPixels``, raw RGBA, bottom-up) and POSTs them to the
-render server's frame sink, keeping a few requests in flight. No per-frame round trip through
-the DevTools protocol, no PNG or base64: the pixels go as raw bytes over a local HTTP
-connection straight into ffmpeg's stdin. Time comes only from ``seek`` (never the wall clock),
+→ ``{duration, eventTime, frames}``, ``seek(t)``, ``frame(options)``. The whole frame loop runs
+in the page, in one ``page.evaluate``: for i = first … first+count−1 it seeks to t = i/fps and
+asks for the frame as yuv420p bytes (``frame({read: "yuv420p"})``: converted in a shader, 1.5
+bytes a pixel) and POSTs them to the render server's frame sink, keeping a few requests in
+flight. No per-frame round trip through the DevTools protocol, no PNG or base64: the bytes go
+over a local HTTP connection straight into ffmpeg's stdin. Time comes only from ``seek`` (never the wall clock),
 so the same inputs give the same frames.
 """
 
@@ -39,52 +39,29 @@ async () => {
 
 STAGE_JS = """
 async (options) => {
-  const R = window.respiraRender;
-  const info = await R.stage(options);
+  const info = await window.respiraRender.stage(options);
   const canvases = [...document.querySelectorAll("canvas")];
   if (!canvases.length) throw new Error("the render page has no canvas");
   const canvas = canvases.reduce((a, b) => (b.width * b.height > a.width * a.height ? b : a));
-  const gl = canvas.getContext("webgl2") || canvas.getContext("webgl");
-  const isGL2 = typeof WebGL2RenderingContext !== "undefined" && gl instanceof WebGL2RenderingContext;
-  const kind = gl ? (isGL2 ? "webgl2" : "webgl") : (canvas.getContext("2d") ? "2d" : "none");
-  window.__respiraCapture = { canvas, gl, kind };
   return { duration: info.duration, eventTime: info.eventTime ?? null, frames: info.frames,
-           width: canvas.width, height: canvas.height, kind,
-           preserve: gl ? !!(gl.getContextAttributes() || {}).preserveDrawingBuffer : null };
+           width: canvas.width, height: canvas.height };
 }
 """
 
 LOOP_JS = """
-({ job, url, first, count, fps, inFlight }) => {
+({ job, url, first, count, fps, inFlight, bytes }) => {
   const R = window.respiraRender;
-  const { canvas, gl, kind } = window.__respiraCapture;
-  const w = canvas.width, h = canvas.height;
-  const ctx2d = kind === "2d" ? canvas.getContext("2d") : null;
   const state = { done: false, error: null, drawn: 0 };
   (window.__respiraJobs = window.__respiraJobs || {})[job] = state;
-  const read = (px) => {
-    if (!gl) { px.set(ctx2d.getImageData(0, 0, w, h).data); return; }
-    // read the default framebuffer (the canvas), whatever the viewer left bound
-    const target = kind === "webgl2" ? gl.READ_FRAMEBUFFER : gl.FRAMEBUFFER;
-    const prev = gl.getParameter(kind === "webgl2" ? gl.READ_FRAMEBUFFER_BINDING : gl.FRAMEBUFFER_BINDING);
-    const pbo = kind === "webgl2" ? gl.getParameter(gl.PIXEL_PACK_BUFFER_BINDING) : null;
-    if (prev) gl.bindFramebuffer(target, null);
-    if (pbo) gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
-    gl.readPixels(0, 0, w, h, gl.RGBA, gl.UNSIGNED_BYTE, px);
-    if (prev) gl.bindFramebuffer(target, prev);
-    if (pbo) gl.bindBuffer(gl.PIXEL_PACK_BUFFER, pbo);
-  };
   (async () => {
     let failure = null;
     const pending = [];
     for (let i = first; i < first + count && !failure; i++) {
       await R.seek(i / fps);
-      await R.frame({ present: false }); // drawn; readPixels waits for it
-      if (canvas.width !== w || canvas.height !== h) {
-        throw new Error(`the canvas changed size to ${canvas.width}x${canvas.height} at frame ${i}`);
+      const px = await R.frame({ read: "yuv420p" });
+      if (!(px instanceof Uint8Array) || px.length !== bytes) {
+        throw new Error(`frame ${i}: the page gave ${px && px.length} bytes, not the ${bytes} of a yuv420p frame`);
       }
-      const px = new Uint8Array(w * h * 4);
-      read(px);
       state.drawn = i - first + 1;
       // a Blob body goes to the network service in one piece (a typed array is streamed
       // slowly); without a content type it is a "simple" request (no CORS preflight)
@@ -109,21 +86,21 @@ JOB_JS = """
 """
 
 
+def frame_bytes(width: int, height: int) -> int:
+    """Bytes of one yuv420p frame."""
+    return width * height * 3 // 2
+
+
 @dataclass(frozen=True)
 class Staged:
     """What the page staged: the stimulus's length (s), its event time, its frame count and
-    the canvas (``kind``: webgl2, webgl or 2d; ``flip``: the pixels come bottom-up)."""
+    the canvas's size."""
 
     duration: float
     event_time: float | None
     frames: int
     width: int
     height: int
-    kind: str
-
-    @property
-    def flip(self) -> bool:
-        return self.kind in ("webgl", "webgl2")
 
 
 class RenderPage:
@@ -165,9 +142,7 @@ class RenderPage:
             raise_page_error(f"staging {label}", error, self.errors)
         event = None if info["eventTime"] is None else float(info["eventTime"])
         staged = Staged(float(info["duration"]), event, int(info["frames"]), int(info["width"]),
-                        int(info["height"]), info["kind"])
-        if staged.kind == "none":
-            raise PageError("the render page's canvas has no WebGL or 2D context")
+                        int(info["height"]))
         if (staged.width, staged.height) != (options["width"], options["height"]):
             raise PageError(f"the viewer's canvas is {staged.width}x{staged.height}, "
                             f"not the {options['width']}x{options['height']} asked for")
@@ -178,16 +153,17 @@ class RenderPage:
     def start(self, staged: Staged, fps: float, consume: Callable[[int, bytes], None],
               first: int = 0, count: int | None = None) -> Capture:
         """Start rendering frames ``first … first+count−1`` (in the page, without waiting); each
-        frame is handed to ``consume(i, rgba)`` in order, from a server thread."""
+        frame is handed to ``consume(i, yuv420p_bytes)`` in order, from a server thread."""
         if count is None:
             count = staged.frames - first
         if not 0 <= first < first + count <= staged.frames:
             raise RenderError(f"frames {first}…{first + count - 1} are outside the {staged.frames} staged")
-        sink = FrameSink(count, staged.width * staged.height * 4, lambda i, data: consume(first + i, data))
+        size = frame_bytes(staged.width, staged.height)
+        sink = FrameSink(count, size, lambda i, data: consume(first + i, data))
         url = self.server.open_sink(sink)  # the sink counts from 0, the page from `first`
         try:
             self.page.evaluate(LOOP_JS, {"job": sink.token, "url": url, "first": first, "count": count,
-                                         "fps": fps, "inFlight": IN_FLIGHT})
+                                         "fps": fps, "inFlight": IN_FLIGHT, "bytes": size})
         except Exception as error:  # noqa: BLE001
             self.server.close_sink(sink)
             raise_page_error("starting the capture", error, self.errors)

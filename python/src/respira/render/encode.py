@@ -1,7 +1,10 @@
-"""H.264 MP4 encoding of raw RGBA frames with the ffmpeg that ``imageio-ffmpeg`` ships.
+"""H.264 MP4 encoding of raw frames with the ffmpeg that ``imageio-ffmpeg`` ships.
 
-    with Encoder("out/panic_expressive.mp4", 640, 480, 30, flip=True) as enc:
-        enc.write(rgba_bytes)                # one frame, width·height·4 bytes
+    with Encoder("out/panic_expressive.mp4", 640, 480, 30, pix_fmt="yuv420p") as enc:
+        enc.write(frame_bytes)               # one frame: width·height·3/2 bytes (yuv420p)
+
+Frames are ``yuv420p`` (BT.709, limited range: what the viewer's render mode gives) and go to
+libx264 as they are, or ``rgba`` (top-down rows, or bottom-up with ``flip``), converted by ffmpeg.
     # on a clean exit the file appears under its final name; on any error it does not
 
 The video is written to ``<name>.partial`` beside the final file and renamed (atomically, on
@@ -99,29 +102,40 @@ def prepare_output(path: str | os.PathLike) -> Path:
     return path
 
 
-class Encoder:
-    """An ffmpeg process reading raw RGBA frames on stdin and writing an MP4.
+PIX_FMTS = ("yuv420p", "rgba")
+TAGS = "setparams=range=tv:color_primaries=bt709:color_trc=bt709:colorspace=bt709"
 
-    flip: the frames are bottom-up (as ``gl.readPixels`` returns them) and are flipped.
+
+class Encoder:
+    """An ffmpeg process reading raw frames on stdin and writing an MP4.
+
+    pix_fmt: ``yuv420p`` (BT.709 limited range, encoded as it is) or ``rgba`` (converted).
+    flip: rgba frames are bottom-up (as ``gl.readPixels`` returns them) and are flipped.
     threads: libx264 threads (0: ffmpeg's choice).
     """
 
     def __init__(self, path: str | os.PathLike, width: int, height: int, fps: float, *,
-                 flip: bool = False, threads: int = 0, crf: int = CRF, preset: str = PRESET):
+                 pix_fmt: str = "rgba", flip: bool = False, threads: int = 0, crf: int = CRF,
+                 preset: str = PRESET):
+        if pix_fmt not in PIX_FMTS:
+            raise EncodeError(f"pix_fmt: {pix_fmt!r} is not one of {', '.join(PIX_FMTS)}")
         self.path = prepare_output(path)
         self.partial = partial_path(self.path)
         self.width, self.height, self.fps = int(width), int(height), float(fps)
-        self.frame_bytes = self.width * self.height * 4
+        pixels = self.width * self.height
+        self.frame_bytes = 4 * pixels if pix_fmt == "rgba" else pixels * 3 // 2
         self.frames = 0
-        filters = (["vflip"] if flip else []) + [
-            "scale=out_color_matrix=bt709:out_range=tv:flags=bicubic+accurate_rnd+full_chroma_int",
-            "format=yuv420p",
-            "setparams=range=tv:color_primaries=bt709:color_trc=bt709:colorspace=bt709",
-        ]
+        if pix_fmt == "rgba":
+            filters = (["vflip"] if flip else []) + [
+                "scale=out_color_matrix=bt709:out_range=tv:flags=bicubic+accurate_rnd+full_chroma_int",
+                "format=yuv420p", TAGS,
+            ]
+        else:
+            filters = [TAGS]
         gop = max(1, round(2 * self.fps))  # a keyframe every 2 s
         self.args = [
             ffmpeg_exe(), "-hide_banner", "-loglevel", "error", "-y",
-            "-f", "rawvideo", "-pix_fmt", "rgba", "-s", f"{self.width}x{self.height}",
+            "-f", "rawvideo", "-pix_fmt", pix_fmt, "-s", f"{self.width}x{self.height}",
             "-framerate", _rate(self.fps), "-i", "pipe:0",
             "-vf", ",".join(filters),
             "-c:v", "libx264", "-preset", preset, "-crf", str(crf), "-g", str(gop), *X264,
@@ -157,7 +171,7 @@ class Encoder:
         return EncodeError(f"{self.path}: {what}" + (f" (ffmpeg: {_last(log)})" if log else ""))
 
     def write(self, frame: bytes | memoryview) -> None:
-        """Send one frame (``width·height·4`` bytes of RGBA)."""
+        """Send one frame (:attr:`frame_bytes` bytes)."""
         if len(frame) != self.frame_bytes:
             raise EncodeError(f"frame {self.frames}: {len(frame)} bytes, expected {self.frame_bytes}")
         assert self._proc is not None and self._proc.stdin is not None, "start() first"

@@ -269,7 +269,7 @@ class Renderer:
             def report(done: int, total: int, elapsed: float) -> None:
                 progress(Event("frames", job, done, total, elapsed))
         prog = Progress(count, report)
-        encoder = Encoder(job.path, *job.size, job.fps, flip=staged.flip, threads=threads).start()
+        encoder = Encoder(job.path, *job.size, job.fps, pix_fmt="yuv420p", threads=threads).start()
         digest = hashlib.blake2b(digest_size=16)
 
         def consume(i: int, data: bytes) -> None:

@@ -8,8 +8,8 @@ Both listen on free ports of 127.0.0.1 (never another interface):
   avatar build``). It is the viewer's own server (:class:`respira.viewer.ViewerServer`, the one
   ``respira view`` runs), so the page is served exactly as in the live viewer; a small static
   server of the same routes stands in when that module is not there.
-- **the frame sink**: ``POST /frames/<token>/<index>`` takes one captured frame (raw RGBA,
-  ``width·height·4`` bytes) of the capture whose token is ``<token>``. Frames may arrive out of
+- **the frame sink**: ``POST /frames/<token>/<index>`` takes one captured frame (yuv420p,
+  ``width·height·3/2`` bytes) of the capture whose token is ``<token>``. Frames may arrive out of
   order (the page keeps a few requests in flight); the sink hands them to its consumer strictly
   in order, and answers a request only once its frame has been consumed, which throttles the
   page to the encoder's speed. The page's requests are "simple" cross-origin requests (a body
