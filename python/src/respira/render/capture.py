@@ -6,8 +6,8 @@ in the page, in one ``page.evaluate``: for i = first … first+count−1 it seek
 asks for the frame as yuv420p bytes (``frame({read: "yuv420p"})``: converted in a shader, 1.5
 bytes a pixel) and POSTs them to the render server's frame sink, keeping a few requests in
 flight. No per-frame round trip through the DevTools protocol, no PNG or base64: the bytes go
-over a local HTTP connection straight into ffmpeg's stdin. Time comes only from ``seek`` (never the wall clock),
-so the same inputs give the same frames.
+over a local HTTP connection straight into ffmpeg's stdin. Time comes only from ``seek`` (never
+the wall clock), so the same inputs give the same frames.
 """
 
 from __future__ import annotations
@@ -60,7 +60,8 @@ LOOP_JS = """
       await R.seek(i / fps);
       const px = await R.frame({ read: "yuv420p" });
       if (!(px instanceof Uint8Array) || px.length !== bytes) {
-        throw new Error(`frame ${i}: the page gave ${px && px.length} bytes, not the ${bytes} of a yuv420p frame`);
+        throw new Error(`frame ${i}: the page gave ${px && px.length} bytes, ` +
+                        `not the ${bytes} of a yuv420p frame`);
       }
       state.drawn = i - first + 1;
       // a Blob body goes to the network service in one piece (a typed array is streamed

@@ -172,7 +172,8 @@ def _study_render(args) -> int:
     progress = ProgressLine(total_frames=sum(j.frames for j in jobs))
     try:
         result = render_study(args.out, size=size, fps=args.fps, states=states, seconds=args.seconds,
-                              seed=args.seed, idle=args.idle, workers=args.workers, chromium=args.chromium, gl=args.gl,
+                              seed=args.seed, idle=args.idle, workers=args.workers, chromium=args.chromium,
+                              gl=args.gl,
                               extras=args.extras, progress=progress, note=progress.note)
     finally:
         progress.finish()
