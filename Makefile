@@ -73,6 +73,7 @@ bench: setup
 	$(BIN)/python bench/bench_engine.py
 	node bench/bench_js.mjs
 	$(BIN)/python bench/bench_survey.py
+	$(BIN)/python bench/bench_render.py
 
 ## vectors: regenerate spec/vectors/ from their scenarios (then review the diff)
 vectors: setup

@@ -1,24 +1,26 @@
 """Rendering benchmark: frames per second of the whole pipeline (the viewer's render mode in
-headless Chromium with software WebGL → raw RGBA frames → libx264 MP4), each row against a
+headless Chromium with CPU-rasterised WebGL → yuv420p frames → libx264 MP4), each row against a
 baseline measured in the same run.
 
-Rows, for 640×480 and for the default size (960×720):
+Rows, for 640×480 and for the default size (960×720), WebGL on llvmpipe (the default):
 
 - **pipeline, real viewer**: ``Renderer.render`` of 4 s of panic, control and expressive (the
-  default avatar, idle motion, the study's staging), 1 page and 2 pages at once; everything a
-  ``respira study render`` does per frame: seek, draw, read the pixels, send them, encode.
-- **drawing only, real viewer**: the same frames drawn and read back in the page
-  (``seek`` + ``frame`` + ``gl.readPixels``), nothing sent or encoded: what the viewer's scene
-  costs in SwiftShader — the bound on the pipeline.
+  default avatar, idle motion, the study's staging), 1 page and 2 pages at once (``study
+  render`` uses 2); everything a ``respira study render`` does per frame: seek, deform, draw,
+  FXAA, convert to yuv420p, read, send, encode.
+- **drawing only, real viewer**: the same frames drawn, converted and read in the page
+  (``seek`` + ``frame({read: "yuv420p"})``), nothing sent or encoded: what the viewer's scene
+  costs in the CPU rasteriser — the bound on the pipeline.
+- **pipeline on SwiftShader** (640×480, 2 pages): Chromium's own rasteriser (``--gl swiftshader``).
 - **pipeline, trivial page** (baseline): the stand-in page of the tests (one full-screen
-  quad), the same capture and encoding: what the pipeline itself costs per frame.
+  triangle), the same capture and encoding: what the pipeline itself costs per frame.
 
 Target: faster than real time, ≥ 30 frames/s at 640×480 on 2 cores, so that the study's 28
 videos (216 s, 6480 frames at 30 frames/s) render in under 4 minutes; the table gives the time
 the study would take at each measured rate.
 
-Usage: ``python bench/bench_render.py [--frames N]`` (needs Debian's chromium and the built
-viewer, ``npm run build -w viewer``). About 3 minutes.
+Usage: ``python bench/bench_render.py [--frames N]`` (needs Debian's chromium, Mesa's EGL and
+the built viewer, ``npm run build -w viewer``). About 3 minutes.
 """
 
 from __future__ import annotations
@@ -43,13 +45,10 @@ TARGET = 30.0
 DRAW_JS = """
 async ({ n, fps }) => {
   const R = window.respiraRender;
-  const { canvas, gl } = window.__respiraCapture;
-  const px = new Uint8Array(canvas.width * canvas.height * 4);
   const t0 = performance.now();
   for (let i = 0; i < n; i++) {
     await R.seek(i / fps);
-    await R.frame();
-    gl.readPixels(0, 0, canvas.width, canvas.height, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    await R.frame({ read: "yuv420p" });
   }
   return (performance.now() - t0) / 1000;
 }
@@ -99,6 +98,10 @@ def main() -> int:
                 rows.append((f"pipeline, real viewer, 2 pages, {label}", two, base[size], size))
                 rows.append((f"drawing only (no capture, no encoding), real viewer, {label}", draw, base[size],
                              size))
+        with Renderer(gl="swiftshader") as r:
+            size = (640, 480)
+            rows.append(("pipeline on SwiftShader, real viewer, 2 pages, 640×480",
+                         pipeline(r, size, seconds, 2, tmp), base[size], size))
     print(f"Rendering benchmark — {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
           f"{args.frames} frames per video\n")
     print("| measurement | frames/s | baseline: same pipeline, trivial page | ÷ baseline | × real time (30/s) "

@@ -115,3 +115,17 @@ def test_free_space_is_checked_first(tmp_path, monkeypatch):
         check_disk([job])
     assert not (tmp_path / "out" / "p.mp4").exists()
     assert os.listdir(tmp_path / "out") == []
+
+
+def test_choosing_the_rasteriser(monkeypatch):
+    monkeypatch.delenv(browser.ENV_GL, raising=False)
+    assert browser.check_gl(None) == "llvmpipe" == browser.DEFAULT_GL
+    assert browser.check_gl("swiftshader") == "swiftshader"
+    monkeypatch.setenv(browser.ENV_GL, "swiftshader")
+    assert browser.check_gl(None) == "swiftshader"
+    assert browser.check_gl("llvmpipe") == "llvmpipe"  # the option wins
+    monkeypatch.setenv(browser.ENV_GL, "radeon")
+    with pytest.raises(RenderError, match=r"\$RESPIRA_GL: 'radeon' is not one of llvmpipe, swiftshader"):
+        browser.check_gl(None)
+    with pytest.raises(RenderError, match=r"^gl: 'vulkan' is not one of llvmpipe, swiftshader$"):
+        browser.check_gl("vulkan")

@@ -12,9 +12,9 @@ import uuid
 import numpy as np
 import pytest
 
-from respira.render import verify
+from respira.render import browser, verify
 from respira.render.cli import main
-from respira.render.errors import BrowserNotFound, DiskSpaceError, PageError
+from respira.render.errors import BrowserNotFound, DiskSpaceError, PageError, RenderError
 from respira.render.render import Job, Renderer, render_one
 from respira.render.verify import read_video
 
@@ -153,3 +153,20 @@ def test_the_commands(standin, chromium, tmp_path, monkeypatch, capsys):
         assert main(argv) == 2, argv
         assert words in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_the_rasterisers(renderer, chromium, standin, tmp_path, monkeypatch):
+    """llvmpipe by default, SwiftShader on request, each checked by asking the browser; a
+    browser that does not give the rasteriser asked for is an error, not other pixels."""
+    assert "llvmpipe" in renderer.browser.renderer
+    job = Job("anger", "expressive", tmp_path / "anger_expressive.mp4", (160, 120), seconds=1.0)
+    with Renderer(chromium, standin, gl="swiftshader") as other:
+        assert "SwiftShader" in other.browser.renderer
+        [result] = other.render([job])
+    assert result.frames == 30 and read_video(job.path)[0].frames == 30
+    flags, _ = browser.GL["swiftshader"]
+    monkeypatch.setitem(browser.GL, "llvmpipe", (flags, "llvmpipe"))  # as if Mesa's EGL were missing
+    with pytest.raises(RenderError, match=r"WebGL is '.*SwiftShader.*', not llvmpipe") as info:
+        Renderer(chromium, standin)
+    assert "apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri" in str(info.value)
+    assert "--gl swiftshader" in str(info.value)
