@@ -5,13 +5,13 @@ baseline measured in the same run.
 Rows, for 640×480 and for the default size (960×720), WebGL on llvmpipe (the default):
 
 - **pipeline, real viewer**: ``Renderer.render`` of 4 s of panic, control and expressive (the
-  default avatar, idle motion, the study's staging), 1 page and 2 pages at once (``study
+  default avatar, idle motion, the study's staging), 1 browser and 2 at once (``study
   render`` uses 2); everything a ``respira study render`` does per frame: seek, deform, draw,
   FXAA, convert to yuv420p, read, send, encode.
 - **drawing only, real viewer**: the same frames drawn, converted and read in the page
   (``seek`` + ``frame({read: "yuv420p"})``), nothing sent or encoded: what the viewer's scene
   costs in the CPU rasteriser — the bound on the pipeline.
-- **pipeline on SwiftShader** (640×480, 2 pages): Chromium's own rasteriser (``--gl swiftshader``).
+- **pipeline on SwiftShader** (640×480, 2 browsers): Chromium's own rasteriser (``--gl swiftshader``).
 - **pipeline, trivial page** (baseline): the stand-in page of the tests (one full-screen
   triangle), the same capture and encoding: what the pipeline itself costs per frame.
 
@@ -58,7 +58,8 @@ async ({ n, fps }) => {
 def pipeline(renderer: Renderer, size, seconds: float, workers: int, out: Path) -> float:
     jobs = [Job("panic", c, out / f"{workers}-{size[0]}-{c}.mp4", size, seconds=seconds)
             for c in ("control", "expressive")]
-    renderer.render(jobs[:1], workers=1)  # warm up: shaders compiled, page sized
+    warm = [Job("joy", c, out / f"warm-{c}.mp4", size, seconds=0.5) for c in ("control", "expressive")]
+    renderer.render(warm[:workers], workers=workers)  # warm up: browsers started, shaders compiled
     t0 = time.perf_counter()
     results = renderer.render(jobs, workers=workers)
     return sum(r.frames for r in results) / (time.perf_counter() - t0)
@@ -94,13 +95,13 @@ def main() -> int:
                 draw = drawing(r, size, args.frames)
                 one = pipeline(r, size, seconds, 1, tmp)
                 two = pipeline(r, size, seconds, 2, tmp)
-                rows.append((f"pipeline, real viewer, 1 page, {label}", one, base[size], size))
-                rows.append((f"pipeline, real viewer, 2 pages, {label}", two, base[size], size))
+                rows.append((f"pipeline, real viewer, 1 browser, {label}", one, base[size], size))
+                rows.append((f"pipeline, real viewer, 2 browsers, {label}", two, base[size], size))
                 rows.append((f"drawing only (no capture, no encoding), real viewer, {label}", draw, base[size],
                              size))
         with Renderer(gl="swiftshader") as r:
             size = (640, 480)
-            rows.append(("pipeline on SwiftShader, real viewer, 2 pages, 640×480",
+            rows.append(("pipeline on SwiftShader, real viewer, 2 browsers, 640×480",
                          pipeline(r, size, seconds, 2, tmp), base[size], size))
     print(f"Rendering benchmark — {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
           f"{args.frames} frames per video\n")

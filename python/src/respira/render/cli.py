@@ -63,7 +63,8 @@ def parser() -> argparse.ArgumentParser:
     ss = study.add_subparsers(dest="action", required=True, parser_class=_Parser)
     sr = ss.add_parser("render", help="render all 28 stimuli, side-by-side pairs, contact sheet, plots")
     sr.add_argument("--out", type=Path, default=Path("out/stimuli"), help="folder (default out/stimuli)")
-    sr.add_argument("--workers", type=int, default=2, help="pages rendering at once (default 2)")
+    sr.add_argument("--workers", type=int, default=2,
+                    help="browsers rendering at once (default 2; each about 0.6 GB)")
     sr.add_argument("--states", default=None, help="only these states (comma-separated)")
     sr.add_argument("--no-extras", dest="extras", action="store_false",
                     help="only the 28 videos (no pairs, contact sheet or plots)")

@@ -5,8 +5,8 @@
         r.render([Job("panic", "expressive", Path("out/panic_expressive.mp4"))])
 
 A :class:`Renderer` owns one render server (the viewer's build, the avatar and the frame sink
-on 127.0.0.1) and one headless Chromium; it renders a list of :class:`Job` s in one or more
-pages at once (``workers``). Each video is encoded while it renders and appears under its
+on 127.0.0.1) and headless Chromiums; it renders a list of :class:`Job` s in one or more
+browsers at once (``workers``). Each video is encoded while it renders and appears under its
 final name only when it is complete (:mod:`.encode`). Everything is checked before the
 browser starts: the state, the condition, the size, the frame rate, the output path and the
 free disk space.
@@ -197,23 +197,38 @@ class _Running:
 
 
 class Renderer:
-    """The server and the browser of a render session (use as a context manager)."""
+    """The server and the browsers of a render session (use as a context manager).
+
+    Each worker (:meth:`render`'s ``workers``) renders in a page of its own browser: a browser's
+    WebGL runs in its one GPU process, whose command stream is a single thread, so two pages
+    of one browser wait for each other while two browsers overlap (measured at 640×480 on 2
+    cores: 26 frames/s with two pages of one browser, 39 with two browsers). The first browser
+    starts with the renderer (a missing or wrong browser fails at once), the others when first
+    needed.
+    """
 
     def __init__(self, chromium: str | os.PathLike | None = None, dist: str | os.PathLike | None = None,
                  gl: str | None = None):
-        gl = check_gl(gl)
+        self._chromium = chromium
+        self._gl = check_gl(gl)
         self.server = RenderServer(dist)  # ViewerNotFound before the browser starts
         try:
-            self.browser = Browser.launch(chromium, gl)
+            self.browsers: list[Browser] = [Browser.launch(chromium, self._gl)]
         except BaseException:
             self.server.close()
             raise
         self._pages: list[RenderPage] = []
 
+    @property
+    def browser(self) -> Browser:
+        """The first browser (its version and WebGL renderer are those of all)."""
+        return self.browsers[0]
+
     def close(self) -> None:
         for page in self._pages:
             page.close()
-        self.browser.close()
+        for browser in self.browsers:
+            browser.close()
         self.server.close()
 
     def __enter__(self) -> Renderer:
@@ -223,13 +238,17 @@ class Renderer:
         self.close()
 
     def _page(self, index: int, size: tuple[int, int]) -> RenderPage:
+        """Worker ``index``'s page, in browser ``index`` (launched when first needed)."""
         while len(self._pages) <= index:
-            self._pages.append(RenderPage(self.browser, self.server, *size))
+            k = len(self._pages)
+            if k >= len(self.browsers):
+                self.browsers.append(Browser.launch(self._chromium, self._gl))
+            self._pages.append(RenderPage(self.browsers[k], self.server, *size))
         return self._pages[index]
 
     def render(self, jobs: Sequence[Job], *, workers: int = 1, progress: ProgressFn | None = None,
                encoder_threads: int = 0) -> list[Rendered]:
-        """Render ``jobs`` in ``workers`` pages at once; results in the order of ``jobs``.
+        """Render ``jobs`` in ``workers`` browsers at once; results in the order of ``jobs``.
 
         The first failure stops everything: the videos under way are discarded (their
         ``.partial`` files removed), those already finished are kept.

@@ -11,7 +11,7 @@ Into the output folder (default ``out/stimuli``, where ``respira study serve`` l
 - ``manifest.json`` — the size, frame rate, seed, browser and, per video, its frame count and
   a digest of its raw frames (two renders of the same input have the same digests).
 
-Longer videos are rendered first, in ``workers`` pages at once.
+Longer videos are rendered first, in ``workers`` browsers at once.
 """
 
 from __future__ import annotations
