@@ -9,7 +9,7 @@ import uuid
 import numpy as np
 import pytest
 
-from respira.render.encode import Encoder, partial_path
+from respira.render.encode import Encoder, ffmpeg_exe, partial_path
 from respira.render.errors import DiskSpaceError, EncodeError
 from respira.render.verify import read_video, top_level_boxes
 
@@ -40,6 +40,32 @@ def test_a_video_plays_in_browsers(tmp_path):
     boxes = top_level_boxes(path)
     assert boxes.index("moov") < boxes.index("mdat")  # +faststart: plays while it loads
     assert grey.shape == (45, 48, 64)
+
+
+def test_yuv420p_frames_are_encoded_as_they_are(tmp_path):
+    """The render mode's frames (yuv420p bytes: Y, then U, then V) go to libx264 unconverted:
+    decoded, the planes come back as written (CRF 12: within a few levels)."""
+    w, h = 64, 48
+    y = np.tile(np.linspace(16, 235, w), (h, 1)).astype(np.uint8)
+    y[: h // 2] = 60  # dark top half
+    u = np.full((h // 2, w // 2), 90, np.uint8)
+    v = np.full((h // 2, w // 2), 200, np.uint8)
+    path = tmp_path / "yuv.mp4"
+    with Encoder(path, w, h, 30, pix_fmt="yuv420p") as enc:
+        assert enc.frame_bytes == w * h * 3 // 2
+        for _ in range(10):
+            enc.write(np.concatenate([y.ravel(), u.ravel(), v.ravel()]).tobytes())
+        with pytest.raises(EncodeError, match=f"expected {w * h * 3 // 2}"):
+            enc.write(bytes(w * h * 4))
+    proc = subprocess.run([ffmpeg_exe(), "-v", "error", "-i", str(path), "-f", "rawvideo",
+                           "-pix_fmt", "yuv420p", "-"], capture_output=True, check=True)
+    frame = np.frombuffer(proc.stdout, np.uint8)[: w * h * 3 // 2].astype(int)
+    assert np.abs(frame[: w * h].reshape(h, w) - y).max() <= 3
+    assert np.abs(frame[w * h: w * h * 5 // 4] - 90).max() <= 3
+    assert np.abs(frame[w * h * 5 // 4:] - 200).max() <= 3
+    assert "bt709" in read_video(path)[0].pix_fmt
+    with pytest.raises(EncodeError, match="pix_fmt: 'nv12' is not one of yuv420p, rgba"):
+        Encoder(tmp_path / "x.mp4", w, h, 30, pix_fmt="nv12")
 
 
 def test_flipped_frames_come_out_upright(tmp_path):
