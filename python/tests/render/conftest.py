@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from render_helpers import CHROMIUM, CI, VIEWER_DIST, make_standin
+from render_helpers import CHROMIUM, CI, VIEWER_DIST, make_standin, tmpfs
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -39,3 +39,24 @@ def viewer_dist() -> Path:
         pytest.fail(f"the viewer is not built ({VIEWER_DIST}/index.html is missing): run "
                     "`npm run build -w viewer` (make test does)")
     return VIEWER_DIST
+
+
+def _disk(tmp_path: Path, size: str):
+    with tmpfs(tmp_path, size) as mount:
+        if isinstance(mount, str):  # not root: fine on a developer's machine, not on CI
+            if CI:
+                pytest.fail(mount)
+            pytest.skip(mount)
+        yield mount
+
+
+@pytest.fixture
+def tiny_disk(tmp_path):
+    """A 2 MB file system, to fill while encoding (tmpfs; needs root, as on the CI machine)."""
+    yield from _disk(tmp_path, "2m")
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 4 MB file system, too small for a render (tmpfs; needs root, as on the CI machine)."""
+    yield from _disk(tmp_path, "4m")

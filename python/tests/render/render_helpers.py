@@ -5,6 +5,10 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import subprocess
+import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
 from functools import lru_cache
 from pathlib import Path
 
@@ -92,3 +96,20 @@ def synthetic_video(path: Path, name: str, condition: str, *, size=(320, 240), f
             enc.write(draw_figure(h, w, tl.weights["breathChest"][i], tl.weights["breathBelly"][i],
                                   sway, blink).tobytes())
     return path
+
+
+@contextmanager
+def tmpfs(folder: Path, size: str) -> Iterator[Path | str]:
+    """A tmpfs of ``size`` (e.g. ``"2m"``) mounted in a new folder of ``folder``, unmounted after;
+    yields the folder, or the reason it could not be mounted (a string: needs root)."""
+    mount = folder / f"disk-{uuid.uuid4().hex[:6]}"
+    mount.mkdir()
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(mount)],
+                          capture_output=True)
+    if done.returncode != 0:
+        yield f"cannot mount a {size} tmpfs ({done.stderr.decode().strip()}); needs root"
+        return
+    try:
+        yield mount
+    finally:
+        subprocess.run(["umount", str(mount)], check=False)

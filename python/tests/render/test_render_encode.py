@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import subprocess
-import uuid
 
 import numpy as np
 import pytest
@@ -106,18 +105,6 @@ def test_a_failure_leaves_nothing_under_the_final_name(tmp_path):
         with Encoder(tmp_path / "e.mp4", 64, 48, 30):
             pass
     assert os.listdir(tmp_path) == ["v.mp4"]
-
-
-@pytest.fixture
-def tiny_disk(tmp_path):
-    """A 2 MB file system (tmpfs; needs root, as on the CI machine)."""
-    mount = tmp_path / f"disk-{uuid.uuid4().hex[:6]}"
-    mount.mkdir()
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", str(mount)], capture_output=True)
-    if done.returncode != 0:
-        pytest.skip(f"cannot mount a small tmpfs to fill ({done.stderr.decode().strip()}); needs root")
-    yield mount
-    subprocess.run(["umount", str(mount)], check=False)
 
 
 def test_a_full_disk(tiny_disk):

@@ -6,8 +6,6 @@ breathing figure from respira.curve's timelines. The real viewer: test_render_vi
 from __future__ import annotations
 
 import os
-import subprocess
-import uuid
 
 import numpy as np
 import pytest
@@ -90,18 +88,6 @@ def test_a_missing_browser(standin, tmp_path):
         render_one(Job("joy", "control", tmp_path / "j.mp4", (160, 120), seconds=1.0),
                    chromium=tmp_path / "no-chromium", dist=standin)
     assert os.listdir(tmp_path) == []
-
-
-@pytest.fixture
-def small_disk(tmp_path):
-    """A 4 MB file system (tmpfs; needs root, as on the CI machine)."""
-    mount = tmp_path / f"disk-{uuid.uuid4().hex[:6]}"
-    mount.mkdir()
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=4m", "tmpfs", str(mount)], capture_output=True)
-    if done.returncode != 0:
-        pytest.skip(f"cannot mount a small tmpfs ({done.stderr.decode().strip()}); needs root")
-    yield mount
-    subprocess.run(["umount", str(mount)], check=False)
 
 
 def test_not_enough_space_to_start(renderer, small_disk):
