@@ -54,6 +54,8 @@ jstest: setup
 	npm run typecheck -w js
 	$(BIN)/python python/tests/differential/make_scenarios.py $(SCENARIOS)
 	npm test -w js
+	npm run typecheck -w viewer
+	npm test -w viewer
 
 ## avatar: build the default virtual human (cached; rebuilt only when stale) and its contact sheet
 avatar: setup

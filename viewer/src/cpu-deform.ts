@@ -134,13 +134,16 @@ export class CpuDeform {
     this.proxy.castShadow = source.castShadow;
     this.proxy.receiveShadow = source.receiveShadow;
     this.proxy.matrixAutoUpdate = false;
+    this.proxy.visible = source.visible; // the original is hidden from now on
+    this.proxy.layers.mask = source.layers.mask;
     this.lastWeights = new Float64Array(this.targets.length).fill(Number.NaN);
   }
 
   /**
    * Take over every skinned or morphing mesh under `root`: each is hidden and a plain mesh
-   * added beside it. Returns the deformations to {@link CpuDeform.update} each frame, after
-   * the weights and bones are set. A second call on the same root finds nothing left to do.
+   * added beside it (visible if the original was, on the same layers). Returns the
+   * deformations to {@link CpuDeform.update} each frame, after the weights and bones are set.
+   * A second call on the same root finds nothing left to do.
    */
   static bake(root: Object3D): CpuDeform[] {
     const meshes: Mesh[] = [];
@@ -166,7 +169,6 @@ export class CpuDeform {
     const src = this.source;
     this.proxy.matrix.copy(src.matrix);
     this.proxy.matrixWorldNeedsUpdate = true;
-    this.proxy.visible = src.parent !== null;
     const pos = this.position.array as Float32Array;
     const nrm = this.normal ? (this.normal.array as Float32Array) : null;
     const tan = this.tangent ? (this.tangent.array as Float32Array) : null;
