@@ -12,10 +12,11 @@
  * torso, a face unit part of the head), and draws each deformed mesh as a plain mesh whose
  * positions and normals are the result: its vertex shader has nothing left to do.
  *
- * The arithmetic is three.js's: position = base + Σₖ wₖ·Δposₖ (likewise the normal, and the
- * tangent's direction), then skinning with the bone matrices of `Skeleton.update` as
+ * The arithmetic is three.js's: position = base + Σₖ wₖ·Δposₖ (likewise the normal; tangents are
+ * not morphed, as in three.js, only skinned), then skinning with the bone matrices of `Skeleton.update` as
  * `bindMatrixInverse · Σᵢ weightᵢ·boneMatrixᵢ · bindMatrix`, in float32 — the pictures agree with
- * three.js's own deformation to rounding. The original meshes are left as they are and hidden;
+ * three.js's own deformation to rounding. The original meshes are left as they are and hidden
+ * (taken off every layer, so that whatever hangs below them still shows);
  * whatever drives them (respira/three's binding and the face driver writing
  * `morphTargetInfluences`, the rig turning bones) works unchanged: each frame {@link
  * CpuDeform.update} reads their weights and bones. Morphed vertex colours are not supported
@@ -134,8 +135,8 @@ export class CpuDeform {
     this.proxy.castShadow = source.castShadow;
     this.proxy.receiveShadow = source.receiveShadow;
     this.proxy.matrixAutoUpdate = false;
-    this.proxy.visible = source.visible; // the original is hidden from now on
-    this.proxy.layers.mask = source.layers.mask;
+    this.proxy.visible = source.visible;
+    this.proxy.layers.mask = source.layers.mask; // before the original leaves its layers
     this.lastWeights = new Float64Array(this.targets.length).fill(Number.NaN);
   }
 
@@ -157,8 +158,10 @@ export class CpuDeform {
       const d = new CpuDeform(m);
       m.userData.respiraCpuDeform = true;
       d.proxy.userData.respiraCpuDeform = true;
-      m.visible = false;
-      (m.parent ?? root).add(d.proxy);
+      // hidden by its layers, not by `visible` (which would hide its children too)
+      m.layers.disableAll();
+      // beside the original, in the same place; under it when it has no parent
+      (m.parent ?? m).add(d.proxy);
       return d;
     });
   }
@@ -167,7 +170,8 @@ export class CpuDeform {
   update(): void {
     this.morph();
     const src = this.source;
-    this.proxy.matrix.copy(src.matrix);
+    if (this.proxy.parent === src) this.proxy.matrix.identity();
+    else this.proxy.matrix.copy(src.matrix);
     this.proxy.matrixWorldNeedsUpdate = true;
     const pos = this.position.array as Float32Array;
     const nrm = this.normal ? (this.normal.array as Float32Array) : null;

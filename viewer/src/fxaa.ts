@@ -38,6 +38,7 @@ void main() {
 
 const fragmentShader = /* glsl */ `
 precision highp float;
+precision highp sampler2D;
 uniform sampler2D picture;
 uniform vec2 texel;
 in vec2 vUv;

@@ -20,6 +20,8 @@ import {
 
 /** Kr and Kb of BT.709. */
 const KR = 0.2126, KB = 0.0722;
+/** A GLSL float literal (GLSL ES 3.00 has no implicit int → float). */
+const f = (x: number): string => (Number.isInteger(x) ? x.toFixed(1) : String(x));
 
 const vertexShader = /* glsl */ `
 in vec3 position;
@@ -28,12 +30,13 @@ void main() { gl_Position = vec4(position.xy, 0.0, 1.0); }`;
 const common = /* glsl */ `
 precision highp float;
 precision highp int;
+precision highp sampler2D;
 uniform sampler2D picture;
 uniform int width;
 uniform int height;
 uniform int stride; // texels per row of the output
 out vec4 bytes;
-const vec3 LUMA = vec3(${KR}, ${1 - KR - KB}, ${KB});
+const vec3 LUMA = vec3(${f(KR)}, ${f(1 - KR - KB)}, ${f(KB)});
 `;
 
 // The Y plane: the first height/2 rows of the output (stride = width/2 texels, so a row holds
@@ -61,7 +64,7 @@ float chroma(int b) {
   vec2 uv = vec2(float(2 * x + 1) / float(width), float(height - 1 - 2 * y) / float(height));
   vec3 c = texture(picture, uv).rgb;
   float l = dot(c, LUMA);
-  float d = v ? (c.r - l) / ${2 * (1 - KR)} : (c.b - l) / ${2 * (1 - KB)};
+  float d = v ? (c.r - l) / ${f(2 * (1 - KR))} : (c.b - l) / ${f(2 * (1 - KB))};
   return floor(128.0 + 224.0 * d + 0.5);
 }
 void main() {

@@ -164,9 +164,11 @@ describe("CpuDeform", () => {
     expect(d.proxy.matrixWorld.equals(mesh.matrixWorld)).toBe(true);
   });
 
-  it("hides the originals, keeps their visibility, layers, index and materials, and bakes once", () => {
+  it("hides the originals (not what hangs below them), keeps visibility, layers, index and materials, bakes once", () => {
     const { root, mesh } = skinned(5);
     mesh.layers.set(3);
+    const attached = new Mesh(new BufferGeometry(), new MeshStandardMaterial()); // e.g. a glTF child node
+    mesh.add(attached);
     const hidden = new Mesh(geometry(random(6), true), new MeshStandardMaterial());
     hidden.morphTargetInfluences = new Array(TARGETS).fill(0);
     hidden.visible = false;
@@ -174,15 +176,30 @@ describe("CpuDeform", () => {
     root.add(hidden, still);
     const deforms = CpuDeform.bake(root);
     expect(deforms.map((d) => d.source)).toEqual([mesh, hidden]);
-    expect(mesh.visible).toBe(false);
+    expect(mesh.layers.mask).toBe(0); // drawn by no camera
+    expect(mesh.visible && attached.visible && attached.layers.mask === 1).toBe(true); // its child still shows
     expect(deforms[0].proxy.visible).toBe(true);
     expect(deforms[1].proxy.visible).toBe(false);
-    expect(deforms[0].proxy.layers.mask).toBe(mesh.layers.mask);
+    expect(hidden.visible).toBe(false);
+    expect(deforms[0].proxy.layers.mask).toBe(1 << 3); // the layer the original was on
     expect(deforms[0].proxy.geometry.getIndex()).toBe(mesh.geometry.getIndex());
     expect(deforms[0].proxy.material).toBe(mesh.material);
     expect(deforms[0].proxy.parent).toBe(mesh.parent);
     expect(mesh.geometry.morphAttributes.position?.length).toBe(TARGETS); // the original is untouched
     expect(still.visible).toBe(true);
     expect(CpuDeform.bake(root)).toEqual([]);
+  });
+
+  it("deforms a mesh that is the root itself, under it, without moving it twice", () => {
+    const g = geometry(random(8), true);
+    const mesh = new Mesh(g, new MeshStandardMaterial());
+    mesh.morphTargetInfluences = [1, 0, 0, 0.5, 0];
+    mesh.position.set(0.5, 0, 0);
+    const [d] = CpuDeform.bake(mesh);
+    expect(d.proxy.parent).toBe(mesh);
+    mesh.updateMatrixWorld(true);
+    d.update();
+    mesh.updateMatrixWorld(true);
+    expect(d.proxy.matrixWorld.equals(mesh.matrixWorld)).toBe(true);
   });
 });

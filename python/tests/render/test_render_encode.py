@@ -65,6 +65,8 @@ def test_yuv420p_frames_are_encoded_as_they_are(tmp_path):
     assert "bt709" in read_video(path)[0].pix_fmt
     with pytest.raises(EncodeError, match="pix_fmt: 'nv12' is not one of yuv420p, rgba"):
         Encoder(tmp_path / "x.mp4", w, h, 30, pix_fmt="nv12")
+    with pytest.raises(EncodeError, match="yuv420p frames need even sides, not 63x48"):
+        Encoder(tmp_path / "x.mp4", 63, 48, 30, pix_fmt="yuv420p")
 
 
 def test_flipped_frames_come_out_upright(tmp_path):

@@ -12,7 +12,7 @@ from respira.errors import UnknownNameError
 from respira.library import STATES, state
 from respira.render import browser, encode
 from respira.render.errors import BrowserNotFound, DiskSpaceError, RenderError, ViewerNotFound
-from respira.render.render import Job, check_disk, parse_size
+from respira.render.render import Job, check_disk, frame_count, parse_size
 from respira.render.server import RenderServer
 
 
@@ -67,6 +67,12 @@ def test_bad_outputs(tmp_path, name, words):
     with pytest.raises(RenderError) as info:
         Job("panic", "control", tmp_path / name).checked()
     assert words in str(info.value)
+
+
+def test_frame_counts_round_half_up_as_the_page_does(tmp_path):
+    job = Job("anger", "expressive", tmp_path / "a.mp4", fps=12.5).checked()  # 5 s × 12.5 = 62.5
+    assert job.frames == 63 == frame_count(5.0, 12.5)
+    assert frame_count(2.0, 30) == 60 and frame_count(0.01, 30) == 0
 
 
 def test_a_job_knows_its_frames(tmp_path):

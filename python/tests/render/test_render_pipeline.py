@@ -70,17 +70,21 @@ def test_short_renders_pass_verify(renderer, tmp_path):
     assert all(r.ok for r in results), verify.table(results)
 
 
-def test_a_page_error_is_clear(renderer, tmp_path):
+def test_a_page_error_is_clear_and_the_renderer_starts_afresh(renderer, chromium, standin, tmp_path):
+    """A page error in one worker stops the render, removes both unfinished videos, and leaves
+    no frame loop behind: the next render (same renderer) gives the frames a fresh one gives."""
+    jobs = [Job("fear", "control", tmp_path / "a" / "fear_control.mp4", (160, 120), seconds=1.0),
+            Job("joy", "expressive", tmp_path / "a" / "joy_expressive.mp4", (160, 120), seconds=3.0)]
     page = renderer._page(0, (160, 120))
     page.page.evaluate("() => { window.respiraRender.seek = "
                        "async () => { throw new Error('the scene broke'); }; }")
-    try:
-        with pytest.raises(PageError, match="the scene broke"):
-            renderer.render([Job("fear", "control", tmp_path / "fear_control.mp4", (160, 120), seconds=1.0)])
-        assert os.listdir(tmp_path) == []
-    finally:
-        page.page.reload()
-        page.page.evaluate("window.respiraRender.ready")
+    with pytest.raises(PageError, match="the scene broke"):
+        renderer.render(jobs, workers=2)
+    assert os.listdir(tmp_path / "a") == []
+    again = [Job(j.state, j.condition, tmp_path / "b" / j.path.name, j.size, seconds=j.seconds) for j in jobs]
+    digests = [r.frames_digest for r in renderer.render(again, workers=2)]
+    with Renderer(chromium, standin) as fresh:
+        assert digests == [r.frames_digest for r in fresh.render(again, workers=2)]
 
 
 def test_a_missing_browser(standin, tmp_path):

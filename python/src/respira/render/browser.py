@@ -8,8 +8,8 @@ downloaded by ``playwright install``. It is found, in this order: the ``--chromi
 WebGL runs on a CPU rasteriser, so rendering needs no GPU and gives the same pixels on every
 run (of the same browser, rasteriser and inputs). Two are known (:data:`GL`): **llvmpipe**
 (Mesa's, through ANGLE's OpenGL-ES-on-EGL backend; Debian's ``libegl-mesa0`` and
-``libgl1-mesa-dri``), the default — about three times as fast as the other on the viewer's
-scene — and **swiftshader** (Chromium's own, always there). ``$RESPIRA_GL`` or the ``gl``
+``libgl1-mesa-dri``), the default — about twice as fast as the other on the viewer's scene
+(bench/bench_render.py) — and **swiftshader** (Chromium's own, always there). ``$RESPIRA_GL`` or the ``gl``
 argument chooses; the browser is asked which one it got, and a mismatch (Mesa's EGL missing,
 say) is an error that says what to install, rather than a silent switch to other pixels.
 

@@ -119,6 +119,8 @@ class Encoder:
                  preset: str = PRESET):
         if pix_fmt not in PIX_FMTS:
             raise EncodeError(f"pix_fmt: {pix_fmt!r} is not one of {', '.join(PIX_FMTS)}")
+        if pix_fmt == "yuv420p" and (int(width) % 2 or int(height) % 2):
+            raise EncodeError(f"yuv420p frames need even sides, not {width}x{height}")
         self.path = prepare_output(path)
         self.partial = partial_path(self.path)
         self.width, self.height, self.fps = int(width), int(height), float(fps)

@@ -42,6 +42,13 @@ MAX_FPS = 120
 
 
 # ----- checked inputs --------------------------------------------------------------------
+def frame_count(seconds: float, fps: float) -> int:
+    """Frames of ``seconds`` at ``fps``, rounded half up as the page's ``Math.round`` does
+    (Python's ``round`` would give 62 for 5 s at 12.5 frames/s, the page 63)."""
+    return math.floor(seconds * fps + 0.5)
+
+
+
 def parse_size(text: str | Sequence[int]) -> tuple[int, int]:
     """``"WxH"`` (or a pair) as even integers in [16, 3840] with at most 3840·2160 pixels."""
     if isinstance(text, str):
@@ -117,7 +124,7 @@ class Job:
             if not 0 < seconds <= duration:
                 raise RenderError(f"seconds: {seconds:g} is outside (0, {duration:g}], "
                                   f"the length of the {self.state} video")
-            if round(seconds * fps) < 1:
+            if frame_count(seconds, fps) < 1:
                 raise RenderError(f"seconds: {seconds:g} s at {fps:g} frames/s is not a single frame")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2**32:
             raise RenderError(f"seed: {self.seed!r} is not an integer in 0…2^32−1")
@@ -135,7 +142,7 @@ class Job:
 
     @property
     def frames(self) -> int:
-        return round(self.duration * self.fps)
+        return frame_count(self.duration, self.fps)
 
     def stage_options(self) -> dict:
         w, h = self.size
@@ -271,9 +278,16 @@ class Renderer:
                         del running[w]
                 if running:
                     next(iter(running.values()))[1].capture.sink.done.wait(0.05)
-        finally:
+        except BaseException:
             for _, run in running.values():
                 run.encoder.abort()
+                run.capture.sink.fail(RenderError("the render was abandoned"))
+                self.server.close_sink(run.capture.sink)
+            # their frame loops may still be running in the pages: a later render starts afresh
+            for page in self._pages:
+                page.close()
+            self._pages.clear()
+            raise
         return [results[i] for i in range(len(jobs))]
 
     def _start(self, worker: int, job: Job, progress: ProgressFn | None, threads: int) -> _Running:
@@ -323,7 +337,7 @@ def _check_staged(job: Job, staged: Staged) -> None:
             want_event is not None and abs(staged.event_time - want_event) > 1e-6):
         raise PageError(f"the viewer staged {job.label} with its event at {staged.event_time}, "
                         f"but spec/study.json says {want_event}")
-    expected = round(stim.duration * job.fps)
+    expected = frame_count(stim.duration, job.fps)
     if staged.frames != expected:
         raise PageError(f"the viewer staged {staged.frames} frames for {job.label}, expected "
                         f"{expected} ({stim.duration:g} s at {job.fps:g} frames/s)")
