@@ -160,3 +160,20 @@ def test_the_rasterisers(renderer, chromium, standin, tmp_path, monkeypatch):
         Renderer(chromium, standin)
     assert "apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri" in str(info.value)
     assert "--gl swiftshader" in str(info.value)
+
+
+def test_each_state_has_its_own_idle_motion(renderer, tmp_path):
+    """Panic's control and fear's are the same face and the same neutral breathing for 6 s: only
+    their idle motion (seeded per state) tells them apart; a state's two videos share theirs."""
+    def job(name, condition, seed=0):
+        return Job(name, condition, tmp_path / f"{seed}" / f"{name}_{condition}.mp4", (160, 120), seconds=1.0,
+                   seed=seed)
+
+    def seed(*args):
+        return job(*args).stage_options()["seed"]
+
+    assert seed("panic", "control") == seed("panic", "expressive")
+    assert seed("panic", "control") != seed("fear", "control")
+    assert seed("panic", "control", 1) != seed("panic", "control")
+    panic, fear = renderer.render([job("panic", "control"), job("fear", "control")])
+    assert panic.frames_digest != fear.frames_digest

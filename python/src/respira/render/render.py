@@ -19,6 +19,7 @@ import math
 import os
 import re
 import time
+import zlib
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
@@ -72,6 +73,18 @@ def parse_size(text: str | Sequence[int]) -> tuple[int, int]:
     return w, h
 
 
+def idle_seed(name: str, seed: int) -> int:
+    """The idle motion's seed in the page for state ``name``: CRC-32 of ``"<name>:<seed>"``.
+
+    Control and expressive of a state get the same one, so they differ only in the breathing
+    (what ``verify`` measures from their difference); different states get different ones, so
+    no two stimuli are the same video (panic's control and fear's show the same face and the
+    same neutral breathing for the same 6 s) and the participant does not see the same idle
+    movements 28 times.
+    """
+    return zlib.crc32(f"{name}:{seed}".encode())
+
+
 def check_fps(fps: object) -> float:
     if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not math.isfinite(fps):
         raise RenderError(f"fps: {fps!r} is not a number")
@@ -98,7 +111,8 @@ class Job:
     """One video: ``state`` in ``condition`` to ``path`` at ``size`` and ``fps``.
 
     seconds: render only the first ``seconds`` of the stimulus (default: all of it, the
-    study's length). seed: idle motion's seed. idle: idle motion on.
+    study's length). seed: the seed of the idle motion; each state's two videos share theirs
+    (:func:`idle_seed`), other states' differ. idle: idle motion on.
     """
 
     state: str
@@ -147,7 +161,7 @@ class Job:
     def stage_options(self) -> dict:
         w, h = self.size
         return {"state": self.state, "condition": self.condition, "width": w, "height": h,
-                "fps": self.fps, "seed": self.seed, "idle": self.idle}
+                "fps": self.fps, "seed": idle_seed(self.state, self.seed), "idle": self.idle}
 
 
 @dataclass
