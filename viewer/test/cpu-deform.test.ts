@@ -7,20 +7,15 @@ import {
   Bone, BufferGeometry, Float32BufferAttribute, Group, Matrix3, Matrix4, Mesh, MeshStandardMaterial,
   Skeleton, SkinnedMesh, Uint16BufferAttribute, Vector3,
 } from "three";
+import { noise } from "respira";
 import { describe, expect, it } from "vitest";
 
 import { CpuDeform } from "../src/cpu-deform.js";
 
-/** A small random generator (mulberry32), so the meshes are the same every run. */
+/** Seeded uniform values in [0, 1), from the runtime's own hash noise: the same meshes every run. */
 function random(seed: number): () => number {
-  let a = seed >>> 0;
-  return () => {
-    a = (a + 0x6d2b79f5) >>> 0;
-    let t = a;
-    t = Math.imul(t ^ (t >>> 15), t | 1);
-    t ^= t + Math.imul(t ^ (t >>> 7), t | 61);
-    return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
-  };
+  let serial = 0;
+  return () => (noise(seed, serial++, 0, 0) + 1) / 2;
 }
 
 const N = 240, TARGETS = 5, BONES = 4;
