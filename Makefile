@@ -11,7 +11,7 @@ JS_DIST   := js/dist/index.js
 VIEWER    := viewer/dist/index.html
 SCENARIOS := out/differential/scenarios.json
 
-.PHONY: setup test lint pytest jstest demo avatar bench vectors clean
+.PHONY: setup test lint pytest jstest demo avatar stimuli bench vectors clean
 
 setup: $(STAMP) $(VALIDATOR) $(SURVEY) $(JS_DIST) $(VIEWER)
 
@@ -69,6 +69,12 @@ demo: setup avatar
 	$(BIN)/respira plot --figure1 -o out/figure1.png
 	@echo "plots written to out/"
 	$(BIN)/respira view
+
+## stimuli: render the study's 28 videos (+ pairs, contact sheet, plots) into out/stimuli and
+## verify them from their pixels (about 7 minutes on 2 cores); then `respira study serve`
+stimuli: setup avatar
+	$(BIN)/respira study render --out out/stimuli
+	$(BIN)/respira study verify out/stimuli --plots out/stimuli/verify
 
 ## bench: the benchmarks (ratios against a baseline measured in the same run)
 bench: setup
