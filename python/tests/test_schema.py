@@ -21,6 +21,8 @@ from referencing import Registry, Resource
 import respira
 from respira import PatternError, load_layer, load_pattern
 from respira import validate as rules
+from respira.avatar import face
+from respira.avatar.errors import AvatarError
 from respira.library import STATES, spec_dir
 from respira.validate import check_pattern
 
@@ -52,6 +54,7 @@ PATTERN = validator("pattern.schema.json")
 LAYER_ENTRY = validator("pattern.schema.json", "/$defs/layerEntry")
 AFFECTS = validator("affects.schema.json")
 STUDY = validator("study.schema.json")
+FACES = validator("faces.schema.json")
 PATTERN_SCHEMA = read(SCHEMAS / "pattern.schema.json")
 
 
@@ -68,7 +71,14 @@ def model_problems(raw) -> list[str]:
 
 
 # ----- the schemas themselves ---------------------------------------------------------------------
-@pytest.mark.parametrize("name", ["pattern.schema.json", "affects.schema.json", "study.schema.json"])
+SCHEMA_NAMES = ["pattern.schema.json", "affects.schema.json", "study.schema.json", "faces.schema.json"]
+
+
+def test_every_schema_is_tested():
+    assert [p.name for p in schema_files()] == sorted([*SCHEMA_NAMES, "vectors.schema.json"])
+
+
+@pytest.mark.parametrize("name", SCHEMA_NAMES)
 def test_schemas_are_valid_draft_2020_12(name):
     schema = read(SCHEMAS / name)
     assert schema["$schema"] == "https://json-schema.org/draft/2020-12/schema"
@@ -96,7 +106,7 @@ def _resolve_local(schema: dict, root: dict) -> dict:
     return schema
 
 
-@pytest.mark.parametrize("name", ["pattern.schema.json", "affects.schema.json", "study.schema.json"])
+@pytest.mark.parametrize("name", SCHEMA_NAMES)
 def test_every_documented_field_has_a_description(name):
     root = read(SCHEMAS / name)
     undocumented = []
@@ -162,7 +172,50 @@ def test_study_json_satisfies_its_schema():
     assert schema_errors(STUDY, read(SPEC / "study.json")) == []
 
 
-@pytest.mark.parametrize("doc", ["affects.json", "study.json"])
+def test_faces_json_satisfies_its_schema():
+    assert schema_errors(FACES, read(SPEC / "faces.json")) == []
+
+
+def test_the_faces_schema_names_the_loaders_units_and_study_faces():
+    schema = read(SCHEMAS / "faces.schema.json")
+    assert tuple(schema["$defs"]["preset"]["propertyNames"]["enum"]) == face.ARKIT_UNITS
+    assert tuple(schema["properties"]["presets"]["required"]) == face.STUDY_PRESETS
+
+
+BAD_FACES = [
+    ("not an object", lambda d: d.__setitem__("presets", [])),
+    ("no presets", lambda d: d.__setitem__("presets", {})),
+    ("a study face missing", lambda d: d["presets"].pop("startle")),
+    ("an unknown unit", lambda d: d["presets"]["joy"].__setitem__("smileBig", 0.5)),
+    ("a weight above 1", lambda d: d["presets"]["anger"].__setitem__("browDownLeft", 1.5)),
+    ("a negative weight", lambda d: d["presets"]["anger"].__setitem__("browDownLeft", -0.1)),
+    ("a weight as text", lambda d: d["presets"]["fear"].__setitem__("eyeWideLeft", "high")),
+    ("a weight as a boolean", lambda d: d["presets"]["fear"].__setitem__("eyeWideLeft", True)),
+    ("a preset that is a list", lambda d: d["presets"].__setitem__("smirk", ["mouthLeft"])),
+    ("another version", lambda d: d.__setitem__("version", 2)),
+    ("no version", lambda d: d.pop("version")),
+    ("an unknown top-level field", lambda d: d.__setitem__("units", 52)),
+    ("a description that is not text", lambda d: d.__setitem__("description", 7)),
+]
+
+
+@pytest.mark.parametrize("change", [c for _, c in BAD_FACES], ids=[n for n, _ in BAD_FACES])
+def test_broken_faces_are_rejected_by_the_schema_and_the_loader(change):
+    doc = copy.deepcopy(read(SPEC / "faces.json"))
+    change(doc)
+    assert schema_errors(FACES, doc) != []
+    with pytest.raises(AvatarError):
+        face.validate_presets(doc)
+
+
+def test_an_extra_preset_is_accepted_by_both():
+    doc = copy.deepcopy(read(SPEC / "faces.json"))
+    doc["presets"]["smirk"] = {"mouthLeft": 0.4, "mouthSmileLeft": 0.3}
+    assert schema_errors(FACES, doc) == []
+    assert face.validate_presets(doc)["smirk"] == {"mouthLeft": 0.4, "mouthSmileLeft": 0.3}
+
+
+@pytest.mark.parametrize("doc", ["affects.json", "study.json", "faces.json"])
 def test_documents_name_their_schema(doc):
     target = SPEC / read(SPEC / doc)["$schema"]
     assert target.is_file()

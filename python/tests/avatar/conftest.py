@@ -12,7 +12,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -66,11 +65,3 @@ def humanoid_files(avatar_glb, tmp_path_factory):
         report = add_breathing(src, dst)
         out[name] = (src, dst, report)
     return out
-
-
-def region_of_vertices(c: Character, prim: int = 0) -> np.ndarray:
-    """'arm', 'leg', 'head' or 'trunk' for each vertex, by its dominant joint."""
-    regions = np.array([build.bone_region(n) for n in c.joint_names])
-    p = c.primitives[prim]
-    dominant = p.joints[np.arange(len(p.joints)), np.argmax(p.weights, axis=1)]
-    return regions[dominant]

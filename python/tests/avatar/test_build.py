@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import region_of_vertices
+from avatar_helpers import region_of_vertices
 
 from respira.avatar import build, face
 from respira.avatar.breathing import BELLY, CHEST, LEVELS

@@ -43,9 +43,17 @@ def faces_path() -> Path:
 
 
 def validate_presets(doc: object, where: str = "faces.json") -> dict[str, dict[str, float]]:
-    """Check a faces document; returns its presets. Errors name the offending field."""
+    """Check a faces document; returns its presets. Errors name the offending field. Accepts
+    exactly what spec/schema/faces.schema.json accepts (python/tests/test_schema.py)."""
     if not isinstance(doc, dict):
         raise AvatarError(f"{where}: expected an object")
+    unknown = [k for k in doc if k not in ("$schema", "description", "version", "presets")]
+    if unknown:
+        raise AvatarError(f"{where}: {unknown[0]}: unknown field "
+                          "(expected $schema, description, version, presets)")
+    for key in ("$schema", "description"):
+        if key in doc and not isinstance(doc[key], str):
+            raise AvatarError(f"{where}: {key}: expected a string")
     if doc.get("version") != 1:
         raise AvatarError(f"{where}: version: expected 1, got {doc.get('version')!r}")
     presets = doc.get("presets")
