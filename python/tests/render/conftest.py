@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from render_helpers import CHROMIUM, CI, VIEWER_DIST, make_standin, tmpfs
+from render_helpers import VIEWER_DIST, make_standin, tmpfs
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -18,13 +18,8 @@ def pytest_configure(config: pytest.Config) -> None:
 
 
 @pytest.fixture(scope="session")
-def chromium() -> Path:
-    if not CHROMIUM.exists():
-        message = f"the rendering tests need Debian's chromium at {CHROMIUM} (apt-get install chromium)"
-        if CI:
-            pytest.fail(message)
-        pytest.skip(message)
-    return CHROMIUM
+def chromium(chromium_executable) -> Path:
+    return chromium_executable
 
 
 @pytest.fixture(scope="session")
@@ -41,22 +36,20 @@ def viewer_dist() -> Path:
     return VIEWER_DIST
 
 
-def _disk(tmp_path: Path, size: str):
+def _disk(tmp_path: Path, size: str, unavailable):
     with tmpfs(tmp_path, size) as mount:
         if isinstance(mount, str):  # not root: fine on a developer's machine, not on CI
-            if CI:
-                pytest.fail(mount)
-            pytest.skip(mount)
+            unavailable(mount)
         yield mount
 
 
 @pytest.fixture
-def tiny_disk(tmp_path):
+def tiny_disk(tmp_path, unavailable):
     """A 2 MB file system, to fill while encoding (tmpfs; needs root, as on the CI machine)."""
-    yield from _disk(tmp_path, "2m")
+    yield from _disk(tmp_path, "2m", unavailable)
 
 
 @pytest.fixture
-def small_disk(tmp_path):
+def small_disk(tmp_path, unavailable):
     """A 4 MB file system, too small for a render (tmpfs; needs root, as on the CI machine)."""
-    yield from _disk(tmp_path, "4m")
+    yield from _disk(tmp_path, "4m", unavailable)

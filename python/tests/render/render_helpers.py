@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import subprocess
 import uuid
@@ -22,8 +21,6 @@ HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[2]
 STANDIN = HERE / "fixtures" / "standin" / "index.html"
 VIEWER_DIST = REPO / "viewer" / "dist"
-CHROMIUM = Path("/usr/bin/chromium")
-CI = os.environ.get("CI", "").lower() == "true"
 
 
 def make_standin(folder: Path, fps: float = 240.0) -> Path:

@@ -13,7 +13,7 @@ from pathlib import Path
 from urllib.parse import quote
 
 import pytest
-from survey_helpers import CI, DIST
+from survey_helpers import DIST
 
 PG_URL = os.environ.get("RESPIRA_TEST_PG", "").strip()
 
@@ -42,15 +42,12 @@ def dist() -> Path:
 
 
 @pytest.fixture(params=["sqlite", "postgresql"])
-def backend(request: pytest.FixtureRequest) -> str:
+def backend(request: pytest.FixtureRequest, unavailable) -> str:
     if request.param == "postgresql" and not PG_URL:
-        message = (
+        unavailable(
             "RESPIRA_TEST_PG is not set: the PostgreSQL tests need a server "
             '(export RESPIRA_TEST_PG="$(scripts/start-postgres.sh)")'
         )
-        if CI:
-            pytest.fail(message)
-        pytest.skip(message)
     return request.param
 
 

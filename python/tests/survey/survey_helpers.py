@@ -12,7 +12,6 @@ import time
 import uuid
 from pathlib import Path
 
-CI = os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
 ADMIN_TOKEN = "test-admin-token-0123456789"
 DEMOGRAPHICS = {"age": "21-30", "gender": "female", "education": "masters", "region": "europe"}
 READY = re.compile(r"survey on http://127\.0\.0\.1:(\d+)/")

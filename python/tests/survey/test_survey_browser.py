@@ -16,9 +16,8 @@ from pathlib import Path
 
 import httpx
 import pytest
-from survey_helpers import ADMIN, ADMIN_TOKEN, CI, REPO, ServerProcess
+from survey_helpers import ADMIN, ADMIN_TOKEN, REPO, ServerProcess
 
-CHROMIUM = "/usr/bin/chromium"
 ARGS = [
     "--headless",
     "--no-sandbox",
@@ -33,12 +32,7 @@ SHOTS = REPO / "out" / "screenshots" / "survey"
 
 
 @pytest.fixture
-def browser():
-    if not Path(CHROMIUM).exists():
-        message = f"the browser tests need Debian's chromium at {CHROMIUM} (apt-get install chromium)"
-        if CI:
-            pytest.fail(message)
-        pytest.skip(message)
+def browser(chromium_executable):
     from playwright.sync_api import sync_playwright
 
     profiles: list[str] = []
@@ -50,7 +44,7 @@ def browser():
             profile = tempfile.mkdtemp(prefix="respira-chromium-")
             profiles.append(profile)
             context = pw.chromium.launch_persistent_context(
-                profile, executable_path=CHROMIUM, headless=True, args=ARGS, **options
+                profile, executable_path=str(chromium_executable), headless=True, args=ARGS, **options
             )
             contexts.append(context)
             return context
