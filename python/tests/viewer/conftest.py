@@ -8,7 +8,6 @@ fails with the command to run. Screenshots go to ``out/screenshots/viewer/``.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
@@ -18,7 +17,6 @@ from respira.viewer.server import ViewerServer, default_dist
 
 REPO = Path(__file__).resolve().parents[3]
 SHOTS = REPO / "out" / "screenshots" / "viewer"
-CHROMIUM = "/usr/bin/chromium"
 ARGS = [
     "--headless=new",
     "--no-sandbox",
@@ -30,7 +28,6 @@ ARGS = [
     "--disable-component-update",
     "--disable-sync",
 ]
-CI = os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
 
 
 @pytest.fixture(scope="session")
@@ -69,18 +66,16 @@ def shots() -> Path:
     return SHOTS
 
 
-@pytest.fixture(scope="session")
-def chromium():
-    if not Path(CHROMIUM).exists():
-        message = f"the browser tests need Debian's chromium at {CHROMIUM} (apt-get install chromium)"
-        if CI:
-            pytest.fail(message)
-        pytest.skip(message)
+@pytest.fixture(scope="module")
+def chromium(chromium_executable):
+    # per module, not per session: Playwright's sync API allows one running instance per
+    # thread, and other suites (the survey's, the renderer's) start their own after this one
     from playwright.sync_api import sync_playwright
 
     # launch() gives the browser a fresh temporary profile (user-data-dir), removed on close
     with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
+        browser = pw.chromium.launch(executable_path=str(chromium_executable), headless=True,
+                                    args=ARGS)
         yield browser
         browser.close()
 
