@@ -10,11 +10,13 @@
  * `seek(t)` simulates from 0 in steps of 1/fps (each step ends on k/fps exactly; a target off
  * the grid adds one partial step), continuing from the current time when it is on the grid at
  * or before t, else restarting from 0 — so the scene at t is the same whatever was seeked before.
+ * The options are checked by options.ts (the rules the live viewer's URL parameters share).
  */
 
 import { FaceDriver, AVATAR_URL, loadUrl, type Character } from "./character.js";
-import { CHOICES, CONDITIONS, FACE_UNITS, type Condition } from "./presets.js";
 import { CpuDeform } from "./cpu-deform.js";
+import { checkFrameOptions, checkStageOptions, checkTime, type StageSettings } from "./options.js";
+import { FACE_UNITS } from "./presets.js";
 import { Stage3D } from "./scene.js";
 import { Performance } from "./staging.js";
 
@@ -60,60 +62,8 @@ declare global {
   }
 }
 
-const SIZE = [16, 4096] as const;
-const FPS = [1, 240] as const;
-/** Seconds: the latest time seek accepts. */
-export const MAX_TIME = 3600;
-const KNOWN = new Set(["state", "condition", "width", "height", "fps", "seed", "idle", "model"]);
-
 function fail(message: string): never {
   throw new Error(`respiraRender.stage: ${message}`);
-}
-
-function checkOptions(o: unknown): Required<Omit<StageOptions, "model">> & { model: string | null } {
-  if (typeof o !== "object" || o === null || Array.isArray(o)) fail(`options: ${JSON.stringify(o)} is not an object`);
-  const r = o as Record<string, unknown>;
-  for (const k of Object.keys(r)) if (!KNOWN.has(k)) fail(`${k}: unknown option (expected ${[...KNOWN].join(", ")})`);
-  const show = (v: unknown) => (v === undefined ? "missing" : JSON.stringify(v) ?? String(v));
-  if (typeof r.state !== "string" || !CHOICES.includes(r.state)) {
-    fail(`state: ${show(r.state)} is not one of ${CHOICES.join(", ")}`);
-  }
-  if (typeof r.condition !== "string" || !(CONDITIONS as readonly string[]).includes(r.condition)) {
-    fail(`condition: ${show(r.condition)} is not one of ${CONDITIONS.join(", ")}`);
-  }
-  for (const k of ["width", "height"] as const) {
-    const v = r[k];
-    if (typeof v !== "number" || !Number.isInteger(v) || v < SIZE[0] || v > SIZE[1]) {
-      fail(`${k}: ${show(v)} is not a whole number of pixels in [${SIZE[0]}, ${SIZE[1]}]`);
-    }
-  }
-  if (typeof r.fps !== "number" || !Number.isFinite(r.fps) || r.fps < FPS[0] || r.fps > FPS[1]) {
-    fail(`fps: ${show(r.fps)} is not a number of frames per second in [${FPS[0]}, ${FPS[1]}]`);
-  }
-  const seed = r.seed ?? 0;
-  if (typeof seed !== "number" || !Number.isInteger(seed) || seed < 0 || seed > 0xffffffff) {
-    fail(`seed: ${show(seed)} is not an integer in [0, 4294967295]`);
-  }
-  const idle = r.idle ?? true;
-  if (typeof idle !== "boolean") fail(`idle: ${show(idle)} is not true or false`);
-  const model = r.model ?? null;
-  if (model !== null && (typeof model !== "string" || model === "")) fail(`model: ${show(model)} is not a URL`);
-  return {
-    state: r.state as string, condition: r.condition as Condition, width: r.width as number,
-    height: r.height as number, fps: r.fps as number, seed, idle, model: model as string | null,
-  };
-}
-
-function checkFrame(how: unknown): { present: boolean; read: "yuv420p" | null } {
-  if (how === undefined) return { present: true, read: null };
-  const bad = (m: string): never => { throw new Error(`respiraRender.frame: ${m}`); };
-  if (typeof how !== "object" || how === null || Array.isArray(how)) bad(`options: ${JSON.stringify(how) ?? String(how)} is not an object`);
-  const r = how as Record<string, unknown>;
-  for (const k of Object.keys(r)) if (k !== "present" && k !== "read") bad(`${k}: unknown option (expected present, read)`);
-  if (r.present !== undefined && typeof r.present !== "boolean") bad(`present: ${JSON.stringify(r.present)} is not true or false`);
-  if (r.read !== undefined && r.read !== "yuv420p") bad(`read: ${JSON.stringify(r.read)} is not "yuv420p"`);
-  if (r.read !== undefined && r.present === true) bad("read and present: true cannot be combined (a read frame is not shown)");
-  return { present: r.read === undefined && r.present !== false, read: r.read === undefined ? null : "yuv420p" };
 }
 
 function nextFrame(): Promise<void> {
@@ -139,7 +89,7 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
     }
     return p;
   };
-  let options: ReturnType<typeof checkOptions> | null = null;
+  let options: StageSettings | null = null;
   let perf: Performance | null = null;
   let driver: FaceDriver | null = null;
   let character: Character | null = null;
@@ -180,7 +130,9 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
   const api: RespiraRender = {
     ready,
     stage: (raw) => serial(async () => {
-      const o = checkOptions(raw);
+      const checked = checkStageOptions(raw);
+      if (!checked.ok) fail(checked.message);
+      const o = checked.value;
       await ready;
       const c = o.model ? await load(o.model) : (await load(AVATAR_URL));
       if (c.noTargets) fail(`model: ${c.noTargets.replace(/`/g, "")}`); // a stimulus must breathe
@@ -204,11 +156,11 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
         frames: Math.round(p.stimulus.duration * o.fps),
       };
     }),
-    seek: (t) => serial(async () => {
+    seek: (raw) => serial(async () => {
       if (!options || !perf) throw new Error("respiraRender.seek: call stage() first");
-      if (typeof t !== "number" || !Number.isFinite(t) || t < 0 || t > MAX_TIME) {
-        throw new Error(`respiraRender.seek: t: ${JSON.stringify(t) ?? String(t)} is not a time in [0, ${MAX_TIME}] s`);
-      }
+      const checked = checkTime(raw);
+      if (!checked.ok) throw new Error(`respiraRender.seek: ${checked.message}`);
+      const t = checked.value;
       const fps = options.fps;
       let n = Math.floor(t * fps + 1e-9); // full steps to take
       if (n / fps > t) n -= 1;
@@ -226,7 +178,9 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
     }),
     frame: (how) => serial(async (): Promise<Uint8Array | void> => {
       if (!options) throw new Error("respiraRender.frame: call stage() first");
-      const { present, read } = checkFrame(how);
+      const checked = checkFrameOptions(how);
+      if (!checked.ok) throw new Error(`respiraRender.frame: ${checked.message}`);
+      const { present, read } = checked.value;
       if (read) return stage3d.capture();
       stage3d.render();
       if (present) {
