@@ -3,93 +3,31 @@
  * "open model…", or named with `?model=URL`) breathing one of the 15 patterns in real time, with
  * the study's staging, a control panel (lil-gui), and the live plot of the volume.
  *
- * URL parameters (all optional; a bad one is reported on the page and ignored):
- * `state` (neutral or one of the 14), `condition` (expressive | control), `model` (a URL),
- * `idle` (1 | 0), `seed` (uint32), `rate` (breaths/min), `depth` (`low,high`), `balance` (0–1),
- * `plot` (1 | 0), `stats` (1: show frame timing).
+ * This module wires the parts together and runs the frame loop: the URL parameters (options.ts),
+ * the settings (settings.ts) and the panel (panel.ts) with its commands (commands.ts), the
+ * information box (info.ts), the messages (messages.ts), drag and drop (drop.ts), the layout
+ * (layout.ts), the frame timings (stats.ts) and `window.respiraViewer` (viewer-api.ts).
  */
 
-import GUI, { type Controller } from "lil-gui";
-import {
-  AT_CYCLE_END, IMMEDIATE, INFINITE, Layer, RespiraError, gestures, loadLayer, loadPattern, type Transition,
-} from "respira";
+import { IMMEDIATE, RespiraError } from "respira";
 
 import { AVATAR_URL, FaceDriver, loadFiles, loadUrl, type Character } from "./character.js";
+import { customPattern, layersToPush } from "./commands.js";
+import { ModelDrop } from "./drop.js";
+import { InfoBox } from "./info.js";
+import { layout as viewLayout } from "./layout.js";
 import { Messages } from "./messages.js";
+import { readLiveUrl, type Checked } from "./options.js";
+import { Panel } from "./panel.js";
 import { Plot } from "./plot.js";
-import { CHOICES, CONDITIONS, type Condition } from "./presets.js";
 import { Stage3D } from "./scene.js";
+import { defaultSettings, type Settings } from "./settings.js";
 import { Performance } from "./staging.js";
+import { FrameStats, bench, timingText } from "./stats.js";
+import { installViewerApi, type RespiraViewer } from "./viewer-api.js";
 
-const PANEL_WIDTH = 300;
-const PLOT_HEIGHT = 170;
-const KINDS = ["linear", "sine", "keyframe", "spline"] as const;
-
-/** Rolling frame timings (milliseconds), for the timing overlay and tests. */
-export interface Stats {
-  frames: number;
-  /** Breathing: the breather's update to this frame's time and its weights written to the mesh. */
-  breathing: number;
-  /** Face, idle motion, head pull (everything else of the animation). */
-  display: number;
-  /** renderer.render (CPU side; the GPU's work is in `interval`). */
-  render: number;
-  /** Plot and overlays. */
-  overlay: number;
-  /** Between animation frames (1000 / fps). */
-  interval: number;
-  /**
-   * `measure()` only: the same two costs timed over many repetitions after the frames (the
-   * browser's clock is coarse, 0.1 ms without cross-origin isolation): one breathing update (1/60 s
-   * plus the weights written to the meshes), and one face + idle motion update.
-   */
-  breathingEach?: number;
-  displayEach?: number;
-}
-
-export interface RespiraViewer {
-  ready: Promise<void>;
-  stats(): Stats;
-  messages(): string[];
-  character(): { label: string; breathing: number; noTargets: string | null } | null;
-  performance(): { state: string; condition: string; time: number; volume: number; layers: string[] };
-  setState(state: string, condition?: Condition): void;
-  /** Load a model from a URL (as `?model=`); resolves when shown or the message is up. */
-  loadModel(url: string): Promise<void>;
-  /** The camera and the character's framing landmarks (model space, metres for the default avatar). */
-  view(): { camera: number[]; target: number[]; azimuth: number; chest: number[]; top: number; halfWidth: number; height: number } | null;
-  /** Measure the per-frame costs for `frames` frames from now. */
-  measure(frames: number): Promise<Stats>;
-}
-
-declare global {
-  interface Window {
-    respiraViewer?: RespiraViewer;
-  }
-}
-
-class Rolling {
-  private sum = 0;
-  private readonly buf: Float64Array;
-  private i = 0;
-  private n = 0;
-  constructor(size: number) { this.buf = new Float64Array(size); }
-  add(x: number): void {
-    this.sum += x - this.buf[this.i];
-    this.buf[this.i] = x;
-    this.i = (this.i + 1) % this.buf.length;
-    this.n = Math.min(this.buf.length, this.n + 1);
-  }
-  get mean(): number { return this.n ? this.sum / this.n : 0; }
-}
-
-function describe(perf: Performance): string {
-  const s = perf.stimulus;
-  if (perf.condition === "control") {
-    return `Control: neutral breathing (15 breaths/min, 5–25 %) with the ${s.face.preset} face.`;
-  }
-  return s.paper;
-}
+export type { RespiraViewer } from "./viewer-api.js";
+export type { Stats } from "./stats.js";
 
 export function startLive(canvas: HTMLCanvasElement): RespiraViewer {
   const app = document.getElementById("app") as HTMLElement;
@@ -99,55 +37,16 @@ export function startLive(canvas: HTMLCanvasElement): RespiraViewer {
   const stage3d = new Stage3D(canvas, false);
   const plot = new Plot(app);
   const params = new URLSearchParams(location.search);
-
-  // ----- overlays -------------------------------------------------------------------------
-  const info = document.createElement("div");
-  info.id = "info";
-  info.innerHTML = `<div class="title"><span id="state-name"></span> <span id="condition-name"></span></div>
-    <div id="paper"></div>
-    <div class="readout"><span>volume <b id="volume">–</b></span><span>t <b id="time">–</b></span>
-    <span id="model-name"></span></div>
-    <div id="stack" title="the layer stack, top (playing) first"></div>
-    <div id="timing" hidden></div>`;
-  left.appendChild(info);
+  const info = new InfoBox(left);
   const messages = new Messages(left);
-  const drop = document.createElement("div");
-  drop.id = "drop";
-  drop.innerHTML = "<div>Drop a <b>.glb</b>, <b>.gltf</b> or <b>.vrm</b> model to load it</div>";
-  app.appendChild(drop);
-  const fileInput = document.createElement("input");
-  fileInput.type = "file";
-  fileInput.accept = ".glb,.gltf,.vrm,.bin,.png,.jpg,.jpeg,.webp,.ktx2";
-  fileInput.multiple = true;
-  fileInput.hidden = true;
-  fileInput.id = "model-file";
-  app.appendChild(fileInput);
-  const $ = (id: string) => document.getElementById(id) as HTMLElement;
+  const drop = new ModelDrop(app, (files) => void loadModel(files), messages);
 
-  // ----- state ----------------------------------------------------------------------------
-  const settings = {
-    state: "neutral",
-    condition: "expressive" as Condition,
-    idle: true,
-    seed: 0,
-    transition: AT_CYCLE_END as Transition,
-    rate: 15,
-    low: 0.05,
-    high: 0.25,
-    balance: 0.5,
-    kind: "linear" as (typeof KINDS)[number],
-    ie: 1,
-    irregularity: 0,
-    layer: "sigh",
-    repeat: 1,
-    forever: false,
-    plot: true,
-    timing: false,
-  };
+  const settings: Settings = defaultSettings();
   let character: Character | null = null;
   let driver: FaceDriver | null = null;
   let perf = new Performance("neutral", "expressive", { seed: 0, idle: true });
 
+  /** Run a command; its refusal is said on the page (titled `what`). */
   function guard(what: string, f: () => void): boolean {
     try {
       f();
@@ -159,25 +58,35 @@ export function startLive(canvas: HTMLCanvasElement): RespiraViewer {
     }
   }
 
-  function syncBreathingControls(): void {
-    const top = perf.breather.state().layers[0];
-    const layer = (perf.condition === "expressive" ? perf.stimulus.pattern : null)?.layers.find((l) => l.name === top?.name);
-    if (top && top.rate) settings.rate = top.rate;
-    if (top) { settings.low = top.depth[0]; settings.high = top.depth[1]; }
-    settings.balance = perf.breather.balance();
-    if (layer && (KINDS as readonly string[]).includes(layer.cycle.kind)) settings.kind = layer.cycle.kind as typeof settings.kind;
-    gui.controllersRecursive().forEach((c) => c.updateDisplay());
-  }
+  const panel = new Panel(settings, {
+    restage: () => restage(),
+    replayEvent: () => guard("replay the event", () => perf.triggerEvent()),
+    idle: (on) => { perf.idle = on; },
+    rate: (v) => guard("rate", () => perf.command((b) => b.setRate(v, settings.transition))),
+    depth: () => guard("depth", () => perf.command((b) => b.setDepth(settings.low, settings.high, settings.transition))),
+    balance: (v) => guard("balance", () => perf.command((b) => b.setBalance(v))),
+    applyPattern: () => guard("pattern", () => {
+      const pattern = customPattern(settings);
+      perf.command((b) => b.setPattern(pattern, settings.transition));
+    }),
+    push: () => guard("push", () => {
+      const layers = layersToPush(settings);
+      perf.command((b) => b.push(layers, settings.transition));
+    }),
+    pop: () => guard("pop", () => perf.command((b) => b.pop(settings.transition))),
+    plot: () => layout(),
+    timing: (on) => info.showTiming(on),
+    openModel: () => drop.choose(),
+    defaultAvatar: () => void loadModel(AVATAR_URL),
+  });
 
+  /** Stage the chosen stimulus from t = 0 (and name it in the URL once one was chosen). */
   function restage(): void {
     perf = new Performance(settings.state, settings.condition, { seed: settings.seed, idle: settings.idle });
     plot.reset();
-    eventButton.enable(perf.stimulus.eventTime !== null);
-    eventButton.name(perf.stimulus.eventTime !== null ? `replay the event (${perf.stimulus.name})` : "replay the event (none)");
-    $("state-name").textContent = perf.stimulus.name;
-    $("condition-name").textContent = perf.condition;
-    $("paper").textContent = describe(perf);
-    syncBreathingControls();
+    panel.event(perf.stimulus.eventTime !== null ? perf.stimulus.name : null);
+    info.stimulus(perf);
+    panel.follow(perf);
     if (params.has("state") || settings.state !== "neutral") {
       const url = new URL(location.href);
       url.searchParams.set("state", settings.state);
@@ -191,7 +100,7 @@ export function startLive(canvas: HTMLCanvasElement): RespiraViewer {
     driver = new FaceDriver(c);
     stage3d.setCharacter(c);
     layout();
-    $("model-name").textContent = c.label;
+    info.model(c.label);
     messages.clear("model");
     if (c.noTargets) {
       messages.show("warning", c.noTargets, { key: "model", title: "This model cannot breathe", details: c.morphTargets });
@@ -212,209 +121,64 @@ export function startLive(canvas: HTMLCanvasElement): RespiraViewer {
     }
   }
 
-  // ----- the panel ------------------------------------------------------------------------
-  const gui = new GUI({ title: "Respira", width: PANEL_WIDTH });
-  gui.domElement.id = "panel";
-  const fStim = gui.addFolder("Stimulus (the study)");
-  fStim.add(settings, "state", [...CHOICES]).name("state").onChange(() => restage());
-  fStim.add(settings, "condition", [...CONDITIONS]).name("condition").onChange(() => restage());
-  const actions = {
-    restart: () => restage(),
-    event: () => guard("replay the event", () => perf.triggerEvent()),
-    apply: () => applyPattern(),
-    push: () => pushLayer(),
-    pop: () => guard("pop", () => perf.command((b) => b.pop(settings.transition))),
-    open: () => fileInput.click(),
-    avatar: () => void loadModel(AVATAR_URL),
-  };
-  fStim.add(actions, "restart").name("restart the stimulus (t = 0)");
-  const eventButton = fStim.add(actions, "event").name("replay the event");
-  fStim.add(settings, "idle").name("idle motion").onChange((v: boolean) => { perf.idle = v; });
-
-  const fBreath = gui.addFolder("Breathing (commands to the breather)");
-  fBreath.add(settings, "transition", [AT_CYCLE_END, IMMEDIATE]).name("transition");
-  fBreath.add(settings, "rate", 1, 120, 1).name("rate (breaths/min)")
-    .onFinishChange((v: number) => guard("rate", () => perf.command((b) => b.setRate(v, settings.transition))));
-  const depth = () => guard("depth", () => perf.command((b) => b.setDepth(settings.low, settings.high, settings.transition)));
-  fBreath.add(settings, "low", 0, 1, 0.01).name("depth: low (volume)").onFinishChange(depth);
-  fBreath.add(settings, "high", 0, 1, 0.01).name("depth: high (volume)").onFinishChange(depth);
-  fBreath.add(settings, "balance", 0, 1, 0.01).name("balance (1 chest, 0 belly)")
-    .onFinishChange((v: number) => guard("balance", () => perf.command((b) => b.setBalance(v))));
-  fBreath.add(settings, "kind", [...KINDS]).name("cycle kind").onChange(() => applyPattern());
-  fBreath.add(settings, "ie", 0.1, 10, 0.05).name("I:E ratio").onFinishChange(() => applyPattern());
-  fBreath.add(settings, "irregularity", 0, 0.5, 0.01).name("irregularity").onFinishChange(() => applyPattern());
-  fBreath.add(actions, "apply").name("apply as the pattern");
-
-  const fLayers = gui.addFolder("Layers (push and pop)");
-  const layerChoices = () => ["custom (the breathing above)", "suspend 1 s", ...gestures().keys(), ...CHOICES];
-  fLayers.add(settings, "layer", layerChoices()).name("layer");
-  const repeatCtl: Controller = fLayers.add(settings, "repeat", 1, 20, 1).name("repetitions");
-  fLayers.add(settings, "forever").name("repeat forever").onChange((v: boolean) => repeatCtl.enable(!v));
-  fLayers.add(actions, "push").name("push (uses the transition above)");
-  fLayers.add(actions, "pop").name("pop the top layer");
-
-  const fView = gui.addFolder("View");
-  fView.add(settings, "plot").name("live plot").onChange(() => layout());
-  fView.add(settings, "timing").name("frame timing").onChange((v: boolean) => { $("timing").hidden = !v; });
-  fView.add(actions, "open").name("open a model… (or drop one)");
-  fView.add(actions, "avatar").name("back to the default avatar");
-
-  function customLayers(repeat: number | "infinite"): unknown {
-    const cycle: Record<string, unknown> = { kind: settings.kind };
-    if (settings.kind === "linear" || settings.kind === "sine") cycle.ie_ratio = settings.ie;
-    else {
-      const f = settings.ie / (1 + settings.ie);
-      cycle.keyframes = [{ time: 0, volume: 0 }, { time: f, volume: 1 }, { time: 1, volume: 0 }];
-    }
-    return {
-      name: "custom", cycle, rate: settings.rate, depth: [settings.low, settings.high],
-      irregularity: settings.irregularity, repeat,
-    };
+  // ----- the URL parameters -------------------------------------------------------------------
+  const url = readLiveUrl(params);
+  /** A URL parameter's value, or null when absent or bad (then said on the page). */
+  function accept<T>(checked: Checked<T> | null): T | null {
+    if (checked === null) return null;
+    if (checked.ok) return checked.value;
+    messages.show("error", `${checked.message}; ignored`, { title: "URL parameter", seconds: 20 });
+    return null;
   }
 
-  function applyPattern(): void {
-    guard("pattern", () => {
-      const pattern = loadPattern({ name: "custom", layers: [customLayers("infinite")] }, gestures());
-      perf.command((b) => b.setPattern(pattern, settings.transition));
-    });
+  /** The stimulus' parameters: read before it is staged. */
+  function settingsFromUrl(): void {
+    accept(url.mode);
+    settings.state = accept(url.state) ?? settings.state;
+    settings.condition = accept(url.condition) ?? settings.condition;
+    settings.idle = accept(url.idle) ?? settings.idle;
+    settings.plot = accept(url.plot) ?? settings.plot;
+    settings.timing = accept(url.stats) ?? settings.timing;
+    settings.seed = accept(url.seed) ?? settings.seed;
   }
 
-  function pushLayer(): void {
-    guard("push", () => {
-      const repeat = settings.forever ? INFINITE : settings.repeat;
-      const choice = settings.layer;
-      let layers: readonly Layer[];
-      const count = settings.forever ? "infinite" : settings.repeat;
-      if (choice.startsWith("custom")) {
-        layers = loadLayer(customLayers(count), gestures(), "custom");
-      } else if (choice === "suspend 1 s") {
-        layers = loadLayer({ name: "suspend", cycle: { kind: "hold", duration: 1 }, repeat: count }, gestures(), "suspend");
-      } else {
-        const g = gestures().get(choice);
-        const source = g ?? new Performance(choice, "expressive").stimulus.pattern.layers;
-        // the chosen repetitions apply to the last layer pushed (a pattern's base repeats for ever)
-        layers = source.map((l, i) => i === source.length - 1 || g
-          ? new Layer(l.cycle, { name: l.name, rate: l.rate, depth: l.depth, repeat, balance: l.balance, irregularity: l.irregularity })
-          : l);
-      }
-      perf.command((b) => b.push(layers, settings.transition));
-    });
-  }
-
-  // ----- input: URL parameters --------------------------------------------------------------
-  function fromUrl(): void {
-    const bad = (name: string, value: string, why: string) =>
-      messages.show("error", `${name}: ${JSON.stringify(value)} ${why}; ignored`, { title: "URL parameter", seconds: 20 });
-    const mode = params.get("mode");
-    if (mode !== null && mode !== "live") bad("mode", mode, "is not render (or live)");
-    const s = params.get("state");
-    if (s !== null) {
-      if (CHOICES.includes(s)) settings.state = s;
-      else bad("state", s, `is not one of ${CHOICES.join(", ")}`);
-    }
-    const c = params.get("condition");
-    if (c !== null) {
-      if ((CONDITIONS as readonly string[]).includes(c)) settings.condition = c as Condition;
-      else bad("condition", c, `is not one of ${CONDITIONS.join(", ")}`);
-    }
-    const flag = (name: "idle" | "plot" | "timing", key: string = name) => {
-      const v = params.get(key);
-      if (v === null) return;
-      if (v === "1" || v === "true") settings[name] = true;
-      else if (v === "0" || v === "false") settings[name] = false;
-      else bad(key, v, "is not 1 or 0");
-    };
-    flag("idle");
-    flag("plot");
-    flag("timing", "stats");
-    const seed = params.get("seed");
-    if (seed !== null) {
-      const n = Number(seed);
-      if (Number.isInteger(n) && n >= 0 && n <= 0xffffffff) settings.seed = n;
-      else bad("seed", seed, "is not an integer in [0, 4294967295]");
-    }
-  }
-
-  function overridesFromUrl(): void {
-    const num = (name: string) => {
-      const v = params.get(name);
-      if (v === null) return null;
-      const n = Number(v);
-      if (v.trim() === "" || !Number.isFinite(n)) {
-        messages.show("error", `${name}: ${JSON.stringify(v)} is not a number; ignored`, { title: "URL parameter", seconds: 20 });
-        return null;
-      }
-      return n;
-    };
-    const rate = num("rate");
+  /** The breathing's parameters: commands to the staged stimulus, refused by the runtime if out of range. */
+  function commandsFromUrl(): void {
+    const rate = accept(url.rate);
     if (rate !== null) guard("URL parameter rate", () => perf.command((b) => b.setRate(rate, IMMEDIATE)));
-    const d = params.get("depth");
-    if (d !== null) {
-      const [lo, hi] = d.split(",").map(Number);
+    const depth = url.depth;
+    if (depth !== null) {
       guard("URL parameter depth", () => {
-        if (d.split(",").length !== 2) throw new RespiraError(`depth: ${JSON.stringify(d)} is not "low,high"`);
-        perf.command((b) => b.setDepth(lo, hi, IMMEDIATE));
+        if (!depth.ok) throw new RespiraError(depth.message);
+        perf.command((b) => b.setDepth(depth.value[0], depth.value[1], IMMEDIATE));
       });
     }
-    const balance = num("balance");
+    const balance = accept(url.balance);
     if (balance !== null) guard("URL parameter balance", () => perf.command((b) => b.setBalance(balance)));
-    syncBreathingControls();
+    panel.follow(perf);
   }
-
-  // ----- drag and drop ------------------------------------------------------------------------
-  let dragDepth = 0;
-  window.addEventListener("dragenter", (e) => { e.preventDefault(); dragDepth++; drop.classList.add("on"); });
-  window.addEventListener("dragover", (e) => { e.preventDefault(); if (e.dataTransfer) e.dataTransfer.dropEffect = "copy"; });
-  window.addEventListener("dragleave", () => { if (--dragDepth <= 0) { dragDepth = 0; drop.classList.remove("on"); } });
-  window.addEventListener("drop", (e) => {
-    e.preventDefault();
-    dragDepth = 0;
-    drop.classList.remove("on");
-    const files = [...(e.dataTransfer?.files ?? [])];
-    if (files.length) void loadModel(files);
-    else messages.show("error", "nothing to load was dropped (drop a .glb, .gltf or .vrm file)", { key: "model", seconds: 10 });
-  });
-  fileInput.addEventListener("change", () => {
-    const files = [...(fileInput.files ?? [])];
-    fileInput.value = "";
-    if (files.length) void loadModel(files);
-  });
 
   // ----- layout and the loop ------------------------------------------------------------------
   function layout(): void {
     const W = window.innerWidth, H = window.innerHeight;
-    const panelOpen = !gui._closed && W > 700;
-    const right = panelOpen ? PANEL_WIDTH + 16 : 0;
-    const bottom = settings.plot ? PLOT_HEIGHT : 0;
-    // keep the head clear of the information column when there is room beside it
-    // (centred between the column and the panel when there is room, else at least 150 px right
-    // of the column, where the head — right of the chest in the 45° view — is clear of it)
-    const column = left.getBoundingClientRect().right + 8;
-    const roomy = W - right - column >= 0.75 * (H - bottom);
-    const cx = Math.max((W - right) / 2, roomy ? (column + W - right) / 2 : Math.min(column + 150, W - right - 150));
-    const leftInset = Math.max(0, 2 * cx - (W - right));
-    plot.canvas.hidden = !settings.plot;
-    if (settings.plot) plot.resize(Math.max(200, W - right - 24), PLOT_HEIGHT - 16);
-    stage3d.setSize(W, H, Math.min(2, window.devicePixelRatio || 1), { left: leftInset, right, bottom });
+    const l = viewLayout({
+      width: W, height: H, panelClosed: panel.closed, plot: settings.plot, column: left.getBoundingClientRect().right,
+    });
+    plot.canvas.hidden = l.plot === null;
+    if (l.plot) plot.resize(l.plot.width, l.plot.height);
+    stage3d.setSize(W, H, Math.min(2, window.devicePixelRatio || 1), { left: l.left, right: l.right, bottom: l.bottom });
   }
   window.addEventListener("resize", layout);
-  gui.onOpenClose(() => layout());
+  panel.onOpenClose(() => layout());
 
-  const stats = {
-    breathing: new Rolling(120), display: new Rolling(120), render: new Rolling(120),
-    overlay: new Rolling(120), interval: new Rolling(120), frames: 0,
-  };
-  const snapshot = (): Stats => ({
-    frames: stats.frames, breathing: stats.breathing.mean, display: stats.display.mean,
-    render: stats.render.mean, overlay: stats.overlay.mean, interval: stats.interval.mean,
-  });
+  const stats = new FrameStats(() => bench(
+    new Performance(settings.state, settings.condition, { seed: settings.seed, idle: true }), perf, character, driver,
+  ));
   let last = -1;
-  let lastStack = "";
-  let waiting: { until: number; acc: Stats; resolve: (s: Stats) => void } | null = null;
 
   function tick(now: number): void {
     const dt = last < 0 ? 0 : Math.min(0.1, Math.max(0, (now - last) / 1000));
-    if (last >= 0) stats.interval.add(now - last);
+    const since = last < 0 ? null : now - last;
     last = now;
     const a = performance.now();
     perf.advanceTo(perf.time + dt);
@@ -427,90 +191,39 @@ export function startLive(canvas: HTMLCanvasElement): RespiraViewer {
     const marks = perf.takeMarks();
     plot.push(perf.time, perf.volume(), marks);
     if (settings.plot) plot.draw(perf.time);
-    $("volume").textContent = `${(perf.volume() * 100).toFixed(1)} %`;
-    $("time").textContent = `${perf.time.toFixed(1)} s`;
-    const stack = perf.breather.layers.join(" ▸ ");
-    if (stack !== lastStack) { $("stack").textContent = `layers (top first): ${stack}`; lastStack = stack; }
+    info.readout(perf);
     const e = performance.now();
-    stats.breathing.add(b - a); stats.display.add(c - b); stats.render.add(d - c); stats.overlay.add(e - d);
-    stats.frames++;
-    if (waiting) {
-      const w = waiting;
-      w.acc.breathing += b - a; w.acc.display += c - b; w.acc.render += d - c; w.acc.overlay += e - d;
-      w.acc.frames++;
-      if (w.acc.frames > 1) w.acc.interval += dt * 1000;
-      if (w.acc.frames >= w.until) {
-        waiting = null;
-        const n = w.acc.frames;
-        w.resolve({ frames: n, breathing: w.acc.breathing / n, display: w.acc.display / n, render: w.acc.render / n,
-          overlay: w.acc.overlay / n, interval: w.acc.interval / Math.max(1, n - 1), ...bench() });
-      }
-    }
-    if (settings.timing && stats.frames % 15 === 0) {
-      const s = snapshot();
-      $("timing").textContent = `frame ${s.interval.toFixed(1)} ms (${(1000 / Math.max(1e-3, s.interval)).toFixed(0)} fps) · ` +
-        `breathing ${(s.breathing * 1000).toFixed(1)} µs · face+idle ${(s.display * 1000).toFixed(0)} µs · ` +
-        `render ${s.render.toFixed(2)} ms`;
-    }
-  }
-
-  /** Many updates of a scratch performance of the current stimulus on the current character. */
-  function bench(): { breathingEach: number; displayEach: number } {
-    const p = new Performance(settings.state, settings.condition, { seed: settings.seed, idle: true });
-    const c = character;
-    const N = 20_000, M = 2_000;
-    let t = performance.now();
-    for (let i = 0; i < N; i++) {
-      p.advanceTo(p.time + 1 / 60);
-      if (c) p.applyBreathing(c);
-    }
-    const breathingEach = (performance.now() - t) / N;
-    t = performance.now();
-    if (c && driver) for (let i = 0; i < M; i++) p.applyDisplay(c, driver);
-    const displayEach = (performance.now() - t) / M;
-    if (character && driver) perf.applyTo(character, driver); // back to the live pose
-    return { breathingEach, displayEach };
+    stats.frame({ breathing: b - a, display: c - b, render: d - c, overlay: e - d }, since, dt * 1000);
+    if (settings.timing && stats.frames % 15 === 0) info.timing(timingText(stats.snapshot()));
   }
 
   // ----- start ----------------------------------------------------------------------------------
-  fromUrl();
-  $("timing").hidden = !settings.timing;
+  settingsFromUrl();
+  info.showTiming(settings.timing);
   restage();
-  overridesFromUrl();
+  commandsFromUrl();
   layout();
   stage3d.renderer.setAnimationLoop(tick);
 
-  const model = params.get("model");
   const ready = (async () => {
     await loadModel(AVATAR_URL);
     if (!character) {
       messages.show("error", "The default avatar could not be loaded: build it with `respira avatar build` " +
         "(or `make demo`) and serve the page with `respira view`.", { key: "avatar", title: "No avatar" });
     }
-    if (model) await loadModel(model);
+    if (url.model) await loadModel(url.model);
   })();
 
-  const api: RespiraViewer = {
-    ready,
-    stats: snapshot,
-    messages: () => messages.texts(),
-    character: () => character && { label: character.label, breathing: character.breathing.length, noTargets: character.noTargets },
-    performance: () => ({
-      state: perf.stimulus.name, condition: perf.condition, time: perf.time, volume: perf.volume(),
-      layers: perf.breather.layers,
-    }),
+  return installViewerApi({
+    ready, stats, messages, stage: stage3d,
+    character: () => character,
+    performance: () => perf,
     setState: (state, condition) => {
       settings.state = state;
       if (condition) settings.condition = condition;
-      gui.controllersRecursive().forEach((c) => c.updateDisplay());
+      panel.refresh();
       restage();
     },
-    loadModel: (url) => loadModel(url),
-    view: () => stage3d.describe(),
-    measure: (frames) => new Promise((resolve) => {
-      waiting = { until: frames, acc: { frames: 0, breathing: 0, display: 0, render: 0, overlay: 0, interval: 0 }, resolve };
-    }),
-  };
-  window.respiraViewer = api;
-  return api;
+    loadModel: (u) => loadModel(u),
+  });
 }
