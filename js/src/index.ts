@@ -24,6 +24,10 @@ export {
   MAX_STACK, RAMP_RANGE, SNAP, SUSPEND_RANGE, TARGETS,
   TRANSITIONS, type BreatherOptions, type BreatherState, type Transition, type Weights,
 } from "./breather.js";
+export {
+  BreatherBatch, KINDS as BATCH_KINDS, type BatchKind, type BatchOptions, type DepthsArgument, type Floats,
+  type PerBreather, type Where, type WhereOption,
+} from "./batch.js";
 export { Cycle, DOMAINS, KINDS, QUIET_DEPTH, REST_VOLUME, type Domain, type Kind } from "./cycle.js";
 export { CommandError, PatternError, RespiraError, UnknownNameError, jsNumber, show } from "./errors.js";
 export { Event, TYPES as EVENT_TYPES, type EventType } from "./events.js";

@@ -1,0 +1,948 @@
+/**
+ * Many breathers at once, in typed arrays: a crowd breathing one looping layer (spec/MODEL.md
+ * §2–§5, §8). The twin of Python's `respira.batch` (`python/src/respira/batch.py`).
+ *
+ * Scope. Every breather of a {@link BreatherBatch} plays the same single looping layer: a
+ * {@link Pattern} whose only layer repeats `"infinite"` with a `relative` cycle of kind
+ * `linear`, `sine`, `keyframe` or `spline` (pauses, `ie_ratio` and the layer's irregularity
+ * included). Per breather it keeps the rate (breaths/min), the depth (lo, hi), the seed of the
+ * irregularity and a phase offset. There is no layer stack: no gestures, suspensions, push/pop
+ * or events — use {@link Breather} for characters that need them. Within that scope, breather
+ * `i` of a batch gives the same volume and weights (within rounding, 1e-9) as a `Breather`
+ * playing that layer with the same rate, depth and seed, given the same `setRate` / `setDepth`
+ * commands at the same times, whatever the step sizes (a boundary less than 1e-10 s ahead
+ * counts as reached, as for a `Breather`).
+ *
+ * Memory: 56 bytes per breather (rate, depth, the run's start, period, end and anchor, each a
+ * `Float64Array`), plus 16 when the layer is irregular (amplitude factor, noise hash, run
+ * count), 4 for cycles of more than three knots (the cached knot interval), 8 for per-breather
+ * balances, 8–16 once `at_cycle_end` changes have been given and 32 once immediate depth
+ * changes have glided (kept for the next glide, unlike Python, which drops them).
+ *
+ * @module
+ */
+
+import { AT_CYCLE_END, BALANCE, DEPTH_RAMP, IMMEDIATE, RAMP_RANGE, SNAP, TRANSITIONS, type Transition } from "./breather.js";
+import { CommandError, PatternError, show } from "./errors.js";
+import { GOLDEN, mix32 } from "./noise.js";
+import { INFINITE, Pattern, type Layer } from "./pattern.js";
+import { RATE_RANGE } from "./validate.js";
+
+/** The cycle kinds a batch plays (holds only make sense on a stack). */
+export const KINDS = Object.freeze(["linear", "sine", "keyframe", "spline"] as const);
+/** A cycle kind a batch plays. */
+export type BatchKind = (typeof KINDS)[number];
+
+/** Numbers for every breather: one for all, or one per breather (an array or typed array). */
+export type PerBreather = number | ArrayLike<number>;
+/** A depth (lo, hi) for all, or one pair per breather. */
+export type DepthsArgument = readonly [number, number] | ArrayLike<readonly [number, number]>;
+/**
+ * Which breathers a command acts on: a boolean mask of length `n`, or indices (an array of
+ * whole numbers, an integer typed array, or one index). Omitted or `null`: all of them.
+ */
+export type Where = ArrayLike<boolean> | ArrayLike<number> | number | null;
+
+/** Options of a {@link BreatherBatch} (Python's keyword arguments; `null` = not given). */
+export interface BatchOptions {
+  /** Breaths/min in [1, 120]; one for all or one per breather (default: the layer's rate). */
+  rates?: PerBreather | null;
+  /** (lo, hi), 0 ≤ lo < hi ≤ 1; one pair for all or `n` pairs (default: the layer's depth). */
+  depths?: DepthsArgument | null;
+  /** 32-bit unsigned integers for the irregularity; one for all or `n` (default 0). */
+  seeds?: PerBreather | null;
+  /** In [0, 1): the fraction of its first run each breather has played at time 0 (default 0). */
+  phases?: PerBreather | null;
+  /** Thoracic share in [0, 1], one for all or `n` (default 0.5). */
+  balance?: PerBreather;
+}
+
+/** The breathers a command acts on (Python's `where=` keyword). */
+export interface WhereOption {
+  where?: Where;
+}
+
+/** A buffer the batch writes numbers into. */
+export type Floats = Float32Array | Float64Array;
+
+// ----- numpy's view of JavaScript values, for Python's messages --------------------------------
+
+interface Info {
+  shape: number[];
+  dtype: string;
+  flat: unknown[];
+}
+
+const TYPED: [abstract new (...args: never[]) => ArrayBufferView, string][] = [
+  [Float64Array, "float64"], [Float32Array, "float32"], [Int8Array, "int8"], [Int16Array, "int16"],
+  [Int32Array, "int32"], [Uint8Array, "uint8"], [Uint8ClampedArray, "uint8"], [Uint16Array, "uint16"],
+  [Uint32Array, "uint32"], [BigInt64Array, "int64"], [BigUint64Array, "uint64"],
+];
+
+const isNumeric = (dtype: string): boolean => /^(u?int|float)\d+$/.test(dtype);
+const isInteger = (dtype: string): boolean => /^u?int\d+$/.test(dtype);
+
+/** The dtype numpy gives an array of these dtypes (the cases JSON-like values meet). */
+function promote(dtypes: string[]): string {
+  const first = dtypes[0];
+  if (dtypes.every((d) => d === first)) return first;
+  if (dtypes.includes("object")) return "object";
+  if (dtypes.some((d) => d.startsWith("<U"))) {
+    // numbers become strings: numpy sizes them as 5 (bool), 21 (int) or 32 (float) characters
+    let size = 0;
+    for (const d of dtypes) {
+      const s = d.startsWith("<U") ? Number(d.slice(2)) : d === "bool" ? 5 : isInteger(d) ? 21 : 32;
+      if (s > size) size = s;
+    }
+    return `<U${size}`;
+  }
+  if (dtypes.some((d) => d.startsWith("float"))) return "float64";
+  if (dtypes.some((d) => isInteger(d))) return "int64";
+  return "bool";
+}
+
+/** What `np.asarray(value)` would make of `value`: its shape, dtype and elements. */
+function inspect(value: unknown): Info {
+  if (ArrayBuffer.isView(value) && !(value instanceof DataView)) {
+    const dtype = TYPED.find(([type]) => value instanceof type)?.[1] ?? "object";
+    const flat = Array.from(value as unknown as ArrayLike<number | bigint>, (x) => Number(x));
+    return { shape: [flat.length], dtype, flat };
+  }
+  if (Array.isArray(value)) {
+    if (value.length === 0) return { shape: [0], dtype: "float64", flat: [] };
+    const items = value.map(inspect);
+    const sub = items[0].shape;
+    const regular = items.every((x) => x.shape.length === sub.length && x.shape.every((d, i) => d === sub[i]));
+    if (!regular) return { shape: [value.length], dtype: "object", flat: value };
+    return { shape: [value.length, ...sub], dtype: promote(items.map((x) => x.dtype)), flat: items.flatMap((x) => x.flat) };
+  }
+  switch (typeof value) {
+    case "number":
+      return { shape: [], dtype: Number.isInteger(value) ? "int64" : "float64", flat: [value] };
+    case "bigint":
+      return { shape: [], dtype: "int64", flat: [Number(value)] };
+    case "boolean":
+      return { shape: [], dtype: "bool", flat: [value] };
+    case "string":
+      return { shape: [], dtype: `<U${value.length}`, flat: [value] };
+    default:
+      return { shape: [], dtype: "object", flat: [value] };
+  }
+}
+
+/** A shape as Python prints the tuple: `()`, `(3,)`, `(3, 2)`. */
+function shapeText(shape: readonly number[]): string {
+  return shape.length === 1 ? `(${shape[0]},)` : `(${shape.join(", ")})`;
+}
+
+function sameShape(shape: readonly number[], ...want: number[]): boolean {
+  return shape.length === want.length && shape.every((d, i) => d === want[i]);
+}
+
+/** Python's `type(value).__name__` for the values a caller may pass. */
+function typeName(value: unknown): string {
+  if (value === null || value === undefined) return "NoneType";
+  switch (typeof value) {
+    case "boolean":
+      return "bool";
+    case "number":
+      return Number.isInteger(value) ? "int" : "float";
+    case "bigint":
+      return "int";
+    case "string":
+      return "str";
+    case "function":
+      return "function";
+    case "symbol":
+      return "symbol";
+    default:
+      break;
+  }
+  if (Array.isArray(value)) return "list";
+  if (ArrayBuffer.isView(value)) return "ndarray";
+  const proto = Object.getPrototypeOf(value) as object | null;
+  if (proto === null || proto === Object.prototype) return "dict";
+  return (proto as { constructor?: { name?: string } }).constructor?.name || "object";
+}
+
+function checkTransition(transition: unknown): void {
+  if (!(transition === AT_CYCLE_END || transition === IMMEDIATE)) {
+    throw new CommandError(`transition: ${show(transition)} is not one of ` + TRANSITIONS.join(", "));
+  }
+}
+
+function scalar(name: string, value: unknown, lo: number, hi: number, unit = ""): number {
+  if (typeof value !== "number" || !Number.isFinite(value)) {
+    throw new CommandError(`${name}: ${show(value)} is not a finite number`);
+  }
+  if (!(lo <= value && value <= hi)) {
+    throw new CommandError(`${name}: ${show(value)} is outside [${show(lo)}, ${show(hi)}]` + (unit ? ` ${unit}` : ""));
+  }
+  return value;
+}
+
+/**
+ * `value` (a number, or an array of `n` numbers) as a new Float64Array of `n`, checked to be
+ * finite and in [lo, hi] (or [lo, hi) with `hiOpen`). Errors name the first bad one.
+ */
+function floats(name: string, value: unknown, n: number, lo: number, hi: number, unit = "",
+  hiOpen = false): Float64Array {
+  const info = inspect(value);
+  if (!isNumeric(info.dtype)) {
+    const what = info.shape.length === 0 ? show(value) : `an array of ${info.dtype}`;
+    throw new CommandError(`${name}: ${what} is not a number or an array of ${n} numbers`);
+  }
+  const one = info.shape.length === 0;
+  if (!one && !sameShape(info.shape, n)) {
+    throw new CommandError(`${name}: an array of shape ${shapeText(info.shape)} is not a number or ` +
+      `an array of shape (${n},)`);
+  }
+  const arr = new Float64Array(n); // a copy: the caller's array is never kept
+  if (one) arr.fill(info.flat[0] as number);
+  else for (let i = 0; i < n; i++) arr[i] = info.flat[i] as number;
+  const where = (i: number) => (one ? name : `${name}[${i}]`);
+  for (let i = 0; i < n; i++) {
+    if (!Number.isFinite(arr[i])) throw new CommandError(`${where(i)}: ${show(arr[i])} is not a finite number`);
+  }
+  for (let i = 0; i < n; i++) {
+    const x = arr[i];
+    if (x < lo || (hiOpen ? x >= hi : x > hi)) {
+      const interval = `[${show(lo)}, ${show(hi)}` + (hiOpen ? ")" : "]");
+      throw new CommandError(`${where(i)}: ${show(x)} is outside ${interval}` + (unit ? ` ${unit}` : ""));
+    }
+  }
+  return arr;
+}
+
+/** `value` (one integer or an array of `n`) as seeds, each checked to be a 32-bit unsigned integer. */
+function seedsOf(value: unknown, n: number): Float64Array {
+  const bounds = "an integer in [0, 4294967295]";
+  if ((typeof value === "number" && Number.isInteger(value)) || typeof value === "bigint") {
+    const v = Number(value);
+    if (!(0 <= v && v <= 0xffffffff)) throw new CommandError(`seeds: ${show(v)} is not ${bounds}`);
+    return new Float64Array(n).fill(v);
+  }
+  const info = inspect(value);
+  if (info.shape.length === 0 || !isInteger(info.dtype)) {
+    const what = info.shape.length === 0 ? show(value) : `an array of ${info.dtype}`;
+    throw new CommandError(`seeds: ${what} is not ${bounds} or an array of ${n} of them`);
+  }
+  if (!sameShape(info.shape, n)) {
+    throw new CommandError(`seeds: an array of shape ${shapeText(info.shape)} is not an integer or ` +
+      `an array of shape (${n},)`);
+  }
+  const out = Float64Array.from(info.flat as number[]);
+  for (let i = 0; i < n; i++) {
+    if (!(0 <= out[i] && out[i] <= 0xffffffff)) throw new CommandError(`seeds[${i}]: ${show(out[i])} is not ${bounds}`);
+  }
+  return out;
+}
+
+function checkDepths(value: unknown, n: number, isDefault: boolean): [Float64Array, Float64Array] {
+  const info = inspect(value);
+  if (!isNumeric(info.dtype)) {
+    throw new CommandError(`depths: expected a pair (lo, hi) or an array of shape (${n}, 2), ` +
+      `not ${info.shape.length === 0 ? show(value) : "an array of " + info.dtype}`);
+  }
+  let pair: boolean;
+  if (sameShape(info.shape, 2)) pair = true;
+  else if (sameShape(info.shape, n, 2)) pair = false;
+  else {
+    throw new CommandError(`depths: an array of shape ${shapeText(info.shape)} is not a pair (lo, hi) ` +
+      `or of shape (${n}, 2)`);
+  }
+  const flat = info.flat as number[];
+  const lo = new Float64Array(n);
+  const hi = new Float64Array(n);
+  for (let i = 0; i < n; i++) {
+    lo[i] = pair ? flat[0] : flat[2 * i];
+    hi[i] = pair ? flat[1] : flat[2 * i + 1];
+  }
+  const where = (i: number, j?: number) => {
+    const base = pair ? "depths" : `depths[${i}]`;
+    return j === undefined ? base : `${base}[${j}]`;
+  };
+  [lo, hi].forEach((col, j) => {
+    for (let i = 0; i < n; i++) {
+      if (!Number.isFinite(col[i])) throw new CommandError(`${where(i, j)}: ${show(col[i])} is not a finite number`);
+    }
+    for (let i = 0; i < n; i++) {
+      if (col[i] < 0.0 || col[i] > 1.0) throw new CommandError(`${where(i, j)}: ${show(col[i])} is outside [0, 1]`);
+    }
+  });
+  if (!isDefault) { // a layer's own depth may be flat (a keyframe cycle of equal volumes)
+    for (let i = 0; i < n; i++) {
+      if (!(lo[i] < hi[i])) {
+        throw new CommandError(`${where(i)}: [${show(lo[i])}, ${show(hi[i])}] must rise (low < high)`);
+      }
+    }
+  }
+  return [lo, hi];
+}
+
+function checkPattern(pattern: unknown): asserts pattern is Pattern {
+  if (!(pattern instanceof Pattern)) {
+    throw new CommandError(`pattern: expected a Pattern, not ${typeName(pattern)}`);
+  }
+  if (pattern.layers.length !== 1) {
+    throw new PatternError([`layers: BreatherBatch plays one looping layer; ${show(pattern.name)} ` +
+      `has ${pattern.layers.length} layers (use Breather for layer stacks)`]);
+  }
+  const layer = pattern.layers[0];
+  const cycle = layer.cycle;
+  const problems: string[] = [];
+  if (!(KINDS as readonly string[]).includes(cycle.kind)) {
+    problems.push(`layers[0].cycle.kind: ${show(cycle.kind)} is not one of ` + KINDS.join(", ") +
+      " (BreatherBatch plays breathing cycles; use Breather for holds)");
+  } else if (!cycle.relative) {
+    problems.push(`layers[0].cycle.domain: ${show(cycle.domain)} is not "relative" ` +
+      "(a BreatherBatch sets each breather's period from its rate)");
+  }
+  if (layer.repeat !== INFINITE) {
+    problems.push(`layers[0].repeat: ${show(layer.repeat)} is not "infinite" (a BreatherBatch layer loops forever)`);
+  }
+  if (problems.length) throw new PatternError(problems);
+}
+
+/**
+ * `noise(seed, 0, run, channel)` given `hash = mix32(mix32(seed ^ GOLDEN) ^ 0)` (exported for
+ * the tests).
+ * @internal
+ */
+export function noiseOf(hash: number, run: number, channel: number): number {
+  return mix32(mix32(hash ^ run) ^ channel) / 2147483648.0 - 1.0;
+}
+
+function checkOut(what: string, out: Floats, need: number, per: string): void {
+  if (!(out instanceof Float32Array || out instanceof Float64Array) || out.length < need) {
+    throw new CommandError(`${what}: out must be a Float32Array or Float64Array of at least ${need} ` +
+      `elements (${per}), not ${out instanceof Float32Array || out instanceof Float64Array
+        ? `one of ${out.length}` : typeName(out)}`);
+  }
+}
+
+const PIECEWISE = 0; // linear, keyframe: straight between knots
+const SINE = 1;
+const SPLINE = 2;
+
+/**
+ * `n` breathers playing one looping layer, advanced together over typed arrays (Python:
+ * `BreatherBatch(pattern, n, rates=, depths=, seeds=, phases=, balance=)`).
+ *
+ * Breather `i` at batch time t plays as a `Breather` of that layer, rate, depth and seed at time
+ * t + phase_i·D_i, D_i being the length of its first run (pauses included); commands act on all
+ * breathers or on those `where` selects. `update(dt)` allocates nothing; `volume(out)`,
+ * `weights(out)`, `depths(out)` and `balance(out)` fill the caller's buffer.
+ *
+ * ```ts
+ * const crowd = new BreatherBatch(affect("neutral"), 10_000, { seeds: seeds, phases: phases });
+ * const w = new Float32Array(2 * crowd.n);
+ * crowd.update(1 / 60);   // each frame
+ * crowd.weights(w);       // [chest0, belly0, chest1, belly1, …]
+ * ```
+ */
+export class BreatherBatch {
+  /** The number of breathers (Python: `n`, `len(batch)`). */
+  readonly n: number;
+  /** The pattern played. */
+  readonly pattern: Pattern;
+  /** Its one layer. */
+  readonly layer: Layer;
+  private _time: number;
+  // the cycle, compiled to arrays: knot interval k is [taus[k], taus[k+1]]
+  private readonly _code: number;
+  private readonly _taus: Float64Array;
+  private readonly _inner: number; // inner knots (knots − 2)
+  private readonly _last: number; // the last interval's index
+  private readonly _y0: Float64Array;
+  private readonly _dy: Float64Array;
+  private readonly _h: Float64Array;
+  private readonly _c1: Float64Array; // the PCHIP cubic of each interval: y0 + c1·a + c2·a² + c3·a³
+  private readonly _c2: Float64Array;
+  private readonly _c3: Float64Array;
+  private readonly _peak: number;
+  private readonly _anchorTau: number;
+  private readonly _s0: number;
+  private readonly _pauseIn: number;
+  private readonly _pauseEx: number;
+  private readonly _irr: number;
+  // the balance in force (constant: a breather starts at its target, and a batch has no
+  // commands that change it); one for all, or one per breather
+  private readonly _balance: number;
+  private readonly _balances: Float64Array | null;
+  // per breather
+  private readonly _rate: Float64Array;
+  private readonly _lo: Float64Array; // the depth in force (the end of a glide while one is under way)
+  private readonly _hi: Float64Array;
+  private readonly _start: Float64Array;
+  private readonly _period: Float64Array;
+  private readonly _end: Float64Array;
+  private readonly _anchor: Float64Array;
+  private readonly _amp: Float64Array | null;
+  private readonly _hash: Uint32Array | null;
+  private readonly _runs: Uint32Array | null;
+  private readonly _seg: Int32Array | null; // the knot interval last found, for cycles of > 3 knots
+  // allocated when first needed
+  private _pendingRate: Float64Array | null; // NaN: none
+  private _pendingLo: Float64Array | null;
+  private _pendingHi: Float64Array | null;
+  private _glideLo: Float64Array | null; // the depth a glide starts from, when, and how long
+  private _glideHi: Float64Array | null;
+  private _glideT0: Float64Array | null;
+  private _glideDur: Float64Array | null;
+  private _gliding: boolean;
+  private _glideUntil: number; // every glide has ended at this time
+  // the depth found by _depthAt
+  private _dlo: number;
+  private _dhi: number;
+
+  /**
+   * @param pattern a Pattern of one layer that repeats `"infinite"`, with a relative cycle of
+   *   kind `linear`, `sine`, `keyframe` or `spline` (e.g. `affect("panic")`).
+   * @param n the number of breathers (≥ 1).
+   * @param options rates, depths, seeds, phases, balance (see {@link BatchOptions}); as for a
+   *   `Breather`, the layer's `balance` wins over the pattern's, which wins over `balance`.
+   */
+  constructor(pattern: Pattern, n: number, options: BatchOptions = {}) {
+    checkPattern(pattern);
+    if (typeof n !== "number" || !Number.isInteger(n) || n < 1) {
+      const what = typeof n === "number" || typeof n === "boolean" ? show(n) : typeName(n);
+      throw new CommandError(`n: ${what} is not a whole number ≥ 1`);
+    }
+    const layer = pattern.layers[0];
+    const cycle = layer.cycle;
+    const { rates, depths, seeds, phases } = options;
+    const rate = floats("rates", rates ?? layer.rate, n, RATE_RANGE[0], RATE_RANGE[1], "breaths/min");
+    const [lo, hi] = checkDepths(depths ?? layer.depth, n, depths === undefined || depths === null);
+    const seed = seedsOf(seeds ?? 0, n);
+    const phase = floats("phases", phases ?? 0.0, n, 0.0, 1.0, "", true);
+    const balance = options.balance === undefined ? BALANCE : options.balance;
+    const base = floats("balance", balance, n, 0.0, 1.0);
+    let balances: Float64Array | null = inspect(balance).shape.length === 0 ? null : base;
+    let one = base[0];
+    if (pattern.balance !== null) { // the pattern's balance wins, as in Breather
+      balances = null;
+      one = pattern.balance;
+    }
+    if (layer.balance !== null) {
+      balances = null;
+      one = layer.balance;
+    }
+
+    this.n = n;
+    this._time = 0.0;
+    this.pattern = pattern;
+    this.layer = layer;
+    // the cycle
+    this._code = cycle.kind === "spline" ? SPLINE : cycle.kind === "sine" ? SINE : PIECEWISE;
+    const taus = Float64Array.from(cycle.taus);
+    const knots = taus.length;
+    this._taus = taus;
+    this._inner = knots - 2;
+    this._last = knots - 2;
+    const y0 = new Float64Array(knots - 1);
+    const dy = new Float64Array(knots - 1);
+    const h = new Float64Array(knots - 1);
+    const c1 = new Float64Array(knots - 1);
+    const c2 = new Float64Array(knots - 1);
+    const c3 = new Float64Array(knots - 1);
+    const slopes = cycle.slopes;
+    for (let k = 0; k < knots - 1; k++) {
+      y0[k] = cycle.shape[k];
+      dy[k] = cycle.shape[k + 1] - cycle.shape[k];
+      h[k] = taus[k + 1] - taus[k];
+      if (slopes.length) { // the Hermite cubic of the interval as y0 + c1·a + c2·a² + c3·a³
+        const a = cycle.shape[k];
+        const b = cycle.shape[k + 1];
+        const hd0 = h[k] * slopes[k];
+        const hd1 = h[k] * slopes[k + 1];
+        c1[k] = hd0;
+        c2[k] = -3.0 * a - 2.0 * hd0 + 3.0 * b - hd1;
+        c3[k] = 2.0 * a + hd0 - 2.0 * b + hd1;
+      }
+    }
+    this._y0 = y0;
+    this._dy = dy;
+    this._h = h;
+    this._c1 = c1;
+    this._c2 = c2;
+    this._c3 = c3;
+    this._peak = cycle.peak;
+    this._anchorTau = Math.max(cycle.taus[1], cycle.peak); // MODEL §3: τa = max(τ1, τp)
+    this._s0 = cycle.shape[0];
+    this._pauseIn = cycle.postInspiratoryPause;
+    this._pauseEx = cycle.postExpiratoryPause;
+    this._irr = layer.irregularity;
+    this._balance = one;
+    this._balances = balances;
+    // per breather
+    this._rate = rate;
+    this._lo = lo;
+    this._hi = hi;
+    const period = new Float64Array(n);
+    for (let i = 0; i < n; i++) period[i] = 60.0 / rate[i];
+    if (this._irr > 0.0) {
+      const hash = new Uint32Array(n);
+      const amp = new Float64Array(n);
+      for (let i = 0; i < n; i++) {
+        hash[i] = mix32(mix32(seed[i] ^ GOLDEN) ^ 0); // serial 0
+        period[i] = period[i] * (1.0 + this._irr * noiseOf(hash[i], 0, 0));
+        amp[i] = 1.0 + this._irr * noiseOf(hash[i], 0, 1);
+      }
+      this._hash = hash;
+      this._amp = amp;
+      this._runs = new Uint32Array(n).fill(1); // runs started
+    } else {
+      this._hash = this._runs = this._amp = null;
+    }
+    const start = new Float64Array(n);
+    const end = new Float64Array(n);
+    const p1 = this._pauseIn;
+    const p2 = this._pauseEx;
+    for (let i = 0; i < n; i++) {
+      start[i] = -(phase[i] * (period[i] + p1 + p2));
+      end[i] = start[i] + period[i] + p1 + p2;
+    }
+    this._start = start;
+    this._period = period;
+    this._end = end;
+    this._anchor = new Float64Array(n); // the first run has no anchor
+    this._seg = this._inner > 1 ? new Int32Array(n) : null;
+    this._pendingRate = this._pendingLo = this._pendingHi = null;
+    this._glideLo = this._glideHi = this._glideT0 = this._glideDur = null;
+    this._gliding = false;
+    this._glideUntil = -Infinity;
+    this._dlo = this._dhi = 0.0;
+  }
+
+  // ----- reading ----------------------------------------------------------------------------
+
+  /** Seconds since the batch was made (advanced only by {@link BreatherBatch.update}). */
+  get time(): number {
+    return this._time;
+  }
+
+  /** The rates in force (breaths/min), a copy; pending `at_cycle_end` rates excluded. */
+  get rates(): Float64Array {
+    return this._rate.slice();
+  }
+
+  /**
+   * The depth (lo, hi) in force now (mid-glide values during a glide), as Python's array of
+   * shape (n, 2) in row order: `[lo0, hi0, lo1, hi1, …]`, into `out` when given.
+   */
+  depths<T extends Floats = Float64Array>(out?: T): T {
+    const n = this.n;
+    const o = (out ?? new Float64Array(2 * n)) as T;
+    checkOut("depths", o, 2 * n, "2 per breather");
+    const t = this._time;
+    for (let i = 0; i < n; i++) {
+      this._depthAt(i, t);
+      o[2 * i] = this._dlo;
+      o[2 * i + 1] = this._dhi;
+    }
+    return o;
+  }
+
+  /** Respiratory volume ∈ [0, 1] of every breather now: `[v0, v1, …]`, into `out` when given. */
+  volume<T extends Floats = Float64Array>(out?: T): T {
+    const o = (out ?? new Float64Array(this.n)) as T;
+    checkOut("volume", o, this.n, "1 per breather");
+    this._evaluate(o, false);
+    return o;
+  }
+
+  /** Thoracic share ∈ [0, 1] of every breather now, into `out` when given. */
+  balance<T extends Floats = Float64Array>(out?: T): T {
+    const o = (out ?? new Float64Array(this.n)) as T;
+    checkOut("balance", o, this.n, "1 per breather");
+    if (this._balances === null) o.fill(this._balance, 0, this.n);
+    else o.set(this._balances);
+    return o;
+  }
+
+  /**
+   * Morph-target weights now, each in [0, 1], into `out` when given (no allocation: the
+   * per-frame way; a `Float32Array` is what a GPU buffer wants), else a new Float64Array. The
+   * layout is Python's array of shape (n, 2), columns in `TARGETS` order, row after row:
+   *
+   * ```text
+   *   index:  0        1        2        3        …  2i       2i+1     …  2n−1
+   *   value:  chest₀   belly₀   chest₁   belly₁   …  chestᵢ   bellyᵢ   …  belly₍ₙ₋₁₎
+   *           └ breather 0 ┘    └ breather 1 ┘       └ breather i ┘
+   * ```
+   */
+  weights<T extends Floats = Float64Array>(out?: T): T {
+    const o = (out ?? new Float64Array(2 * this.n)) as T;
+    checkOut("weights", o, 2 * this.n, "2 per breather");
+    this._evaluate(o, true);
+    return o;
+  }
+
+  // ----- time -------------------------------------------------------------------------------
+
+  /**
+   * Advance every breather by `dt` ≥ 0 seconds, starting each one's next runs exactly at its
+   * cycle ends (several within one `dt` if it is long). Between cycle ends this is one compare
+   * per breather.
+   */
+  update(dt: number): void {
+    if (typeof dt !== "number" || !(dt >= 0.0 && dt < Infinity)) {
+      const what = typeof dt === "number" || typeof dt === "boolean" ? show(dt) : typeName(dt);
+      throw new CommandError(`dt: ${what} is not a finite number of seconds ≥ 0`);
+    }
+    const t = this._time + dt;
+    const reach = t + SNAP; // a boundary this close ahead counts as reached (MODEL §5)
+    const end = this._end;
+    const n = this.n;
+    for (let i = 0; i < n; i++) {
+      if (end[i] <= reach) this._wrap(i, reach);
+    }
+    this._time = t;
+    if (this._gliding && t >= this._glideUntil) this._gliding = false; // every glide is over
+  }
+
+  private _wrap(i: number, reach: number): void {
+    const end = this._end;
+    while (end[i] <= reach) {
+      const tb = end[i];
+      this._startRun(i, tb, this._volumeAt(i, tb));
+    }
+  }
+
+  /** `Entry.startRun` for breather `i`, whose run ends at `tb`, anchored at `volume`. */
+  private _startRun(i: number, tb: number, volume: number): void {
+    const pendingRate = this._pendingRate;
+    if (pendingRate !== null && pendingRate[i] === pendingRate[i]) { // not NaN
+      this._rate[i] = pendingRate[i];
+      pendingRate[i] = NaN;
+    }
+    const pendingLo = this._pendingLo;
+    if (pendingLo !== null && pendingLo[i] === pendingLo[i]) {
+      const pendingHi = this._pendingHi as Float64Array;
+      this._lo[i] = pendingLo[i];
+      this._hi[i] = pendingHi[i];
+      pendingLo[i] = NaN;
+      pendingHi[i] = NaN;
+      if (this._glideDur !== null) this._glideDur[i] = 0.0; // a jump (duration 0)
+    }
+    let period = 60.0 / this._rate[i];
+    let amp = 1.0;
+    const irr = this._irr;
+    if (irr > 0.0) {
+      const runs = this._runs as Uint32Array;
+      const hash = (this._hash as Uint32Array)[i];
+      const run = runs[i];
+      period *= 1.0 + irr * noiseOf(hash, run, 0);
+      amp = 1.0 + irr * noiseOf(hash, run, 1);
+      (this._amp as Float64Array)[i] = amp;
+      runs[i] = run + 1; // wraps modulo 2³², as numpy's uint32
+    }
+    this._start[i] = tb;
+    this._period[i] = period;
+    this._end[i] = tb + period + this._pauseIn + this._pauseEx; // this order, exactly
+    this._depthAt(i, tb);
+    let span = this._dhi - this._dlo;
+    if (irr > 0.0) span *= amp;
+    this._anchor[i] = volume - (this._dlo + span * this._s0);
+  }
+
+  // ----- commands ---------------------------------------------------------------------------
+
+  /**
+   * Set the rate (breaths/min, [1, 120]) of every breather, or of those `where` selects
+   * (`rates`: one number or one per selected breather). Python: `set_rate`.
+   *
+   * `at_cycle_end` (default): each breather's next run uses it. `immediate`: the run under way
+   * is re-timed now keeping its position (τ, or the time spent in a pause) and its
+   * irregularity, so the volume does not jump.
+   */
+  setRate(rates: PerBreather, transition: Transition = AT_CYCLE_END, options: WhereOption = {}): void {
+    const sel = this._selection(options.where);
+    const m = sel === null ? this.n : sel.length;
+    const rate = floats("rates", rates, m, RATE_RANGE[0], RATE_RANGE[1], "breaths/min");
+    checkTransition(transition);
+    if (transition === AT_CYCLE_END) {
+      const pending = this._pendingRate ?? (this._pendingRate = new Float64Array(this.n).fill(NaN));
+      for (let j = 0; j < m; j++) pending[sel === null ? j : sel[j]] = rate[j];
+      return;
+    }
+    const t = this._time;
+    const p1 = this._pauseIn;
+    const p2 = this._pauseEx;
+    const peak = this._peak;
+    for (let j = 0; j < m; j++) {
+      const i = sel === null ? j : sel[j];
+      if (this._pendingRate !== null) this._pendingRate[i] = NaN;
+      const T = this._period[i];
+      const factor = T / (60.0 / this._rate[i]); // keeps this breath's irregularity
+      const next = (60.0 / rate[j]) * factor;
+      const x = t - this._start[i];
+      const xp = T * peak;
+      let x2: number;
+      if (x < xp) x2 = (x * next) / T;
+      else if (x < xp + p1) x2 = next * peak + (x - xp);
+      else if (x < T + p1) x2 = ((x - p1) * next) / T + p1;
+      else x2 = next + p1 + (x - T - p1);
+      const start = t - x2;
+      this._start[i] = start;
+      this._period[i] = next;
+      this._end[i] = start + next + p1 + p2;
+      this._rate[i] = rate[j];
+    }
+  }
+
+  /**
+   * Set the depth (lo, hi), 0 ≤ lo < hi ≤ 1, of every breather or of those `where` selects
+   * (one number each, or one per selected breather). Python: `set_depth`.
+   *
+   * `at_cycle_end` (default): from each breather's next run. `immediate`: lo and hi glide from
+   * their values now along smoothstep over `ramp` seconds ([0.05, 60]).
+   */
+  setDepth(low: PerBreather, high: PerBreather, transition: Transition = AT_CYCLE_END,
+    ramp: number = DEPTH_RAMP, options: WhereOption = {}): void {
+    const sel = this._selection(options.where);
+    const m = sel === null ? this.n : sel.length;
+    const lo = floats("low", low, m, 0.0, 1.0);
+    const hi = floats("high", high, m, 0.0, 1.0);
+    for (let j = 0; j < m; j++) {
+      if (!(lo[j] < hi[j])) {
+        const both = inspect(low).shape.length === 0 && inspect(high).shape.length === 0;
+        throw new CommandError(`${both ? "depth" : `depth[${j}]`}: [${show(lo[j])}, ${show(hi[j])}] must rise ` +
+          "(low < high)");
+      }
+    }
+    ramp = scalar("ramp", ramp, RAMP_RANGE[0], RAMP_RANGE[1], "s");
+    checkTransition(transition);
+    if (transition === AT_CYCLE_END) {
+      if (this._pendingLo === null) {
+        this._pendingLo = new Float64Array(this.n).fill(NaN);
+        this._pendingHi = new Float64Array(this.n).fill(NaN);
+      }
+      const pendingHi = this._pendingHi as Float64Array;
+      for (let j = 0; j < m; j++) {
+        const i = sel === null ? j : sel[j];
+        this._pendingLo[i] = lo[j];
+        pendingHi[i] = hi[j];
+      }
+      return;
+    }
+    const t = this._time;
+    if (!this._gliding) { // the first glide since every other ended
+      if (this._glideDur === null) {
+        this._glideLo = new Float64Array(this.n);
+        this._glideHi = new Float64Array(this.n);
+        this._glideT0 = new Float64Array(this.n);
+        this._glideDur = new Float64Array(this.n);
+      } else {
+        this._glideDur.fill(0.0);
+      }
+      this._gliding = true;
+    }
+    const glideLo = this._glideLo as Float64Array;
+    const glideHi = this._glideHi as Float64Array;
+    const glideT0 = this._glideT0 as Float64Array;
+    const glideDur = this._glideDur as Float64Array;
+    for (let j = 0; j < m; j++) {
+      const i = sel === null ? j : sel[j];
+      if (this._pendingLo !== null) {
+        this._pendingLo[i] = NaN;
+        (this._pendingHi as Float64Array)[i] = NaN;
+      }
+      this._depthAt(i, t);
+      glideLo[i] = this._dlo;
+      glideHi[i] = this._dhi;
+      glideT0[i] = t;
+      glideDur[i] = ramp;
+      this._lo[i] = lo[j];
+      this._hi[i] = hi[j];
+    }
+    this._glideUntil = Math.max(this._glideUntil, t + ramp);
+  }
+
+  // ----- internals --------------------------------------------------------------------------
+
+  /** The breathers `where` selects, as indices (`null`: all). */
+  private _selection(where: unknown): Int32Array | null {
+    if (where === undefined || where === null) return null;
+    const n = this.n;
+    const info = inspect(where);
+    if (info.dtype === "bool") {
+      if (!sameShape(info.shape, n)) {
+        throw new CommandError(`where: a mask of shape ${shapeText(info.shape)} is not of shape (${n},)`);
+      }
+      const picked: number[] = [];
+      info.flat.forEach((x, i) => {
+        if (x) picked.push(i);
+      });
+      return Int32Array.from(picked);
+    }
+    if (!isInteger(info.dtype) || info.shape.length > 1) {
+      throw new CommandError(`where: expected a boolean mask of shape (${n},) or an array of indices`);
+    }
+    const idx = info.flat as number[];
+    idx.forEach((x, i) => {
+      if (x < 0 || x >= n) throw new CommandError(`where[${i}]: ${show(x)} is outside [0, ${n - 1}]`);
+    });
+    if (new Set(idx).size !== idx.length) throw new CommandError("where: an index appears more than once");
+    return Int32Array.from(idx);
+  }
+
+  /** The depth (lo, hi) of breather `i` at time `t`, into `_dlo`, `_dhi` (`Ramp.value`'s glide). */
+  private _depthAt(i: number, t: number): void {
+    let lo = this._lo[i];
+    let hi = this._hi[i];
+    if (this._gliding && t < this._glideUntil) {
+      const d = (this._glideDur as Float64Array)[i];
+      const t0 = (this._glideT0 as Float64Array)[i];
+      if (!(d <= 0.0 || t >= t0 + d)) {
+        const lo0 = (this._glideLo as Float64Array)[i];
+        const hi0 = (this._glideHi as Float64Array)[i];
+        if (t <= t0) {
+          lo = lo0;
+          hi = hi0;
+        } else {
+          const a = (t - t0) / d;
+          lo = glide(lo0, lo, a);
+          hi = glide(hi0, hi, a);
+        }
+      }
+    }
+    this._dlo = lo;
+    this._dhi = hi;
+  }
+
+  /** `Run.volume` of breather `i` at time `t` (the scalar twin of `_evaluate`). */
+  private _volumeAt(i: number, t: number): number {
+    const T = this._period[i];
+    let x = t - this._start[i];
+    const p1 = this._pauseIn;
+    if (p1 !== 0.0) { // the time spent in the post-inspiratory pause does not advance τ
+      let paused = x - T * this._peak;
+      paused = paused < 0.0 ? 0.0 : paused > p1 ? p1 : paused;
+      x -= paused;
+    }
+    let tau = x / T;
+    tau = tau < 0.0 ? 0.0 : tau > 1.0 ? 1.0 : tau;
+    const taus = this._taus;
+    let k = 0;
+    if (this._inner === 1) k = tau >= taus[1] ? 1 : 0;
+    else if (this._inner > 1) {
+      let lo = 0; // bisect_right − 1, clamped
+      let hi = taus.length;
+      while (lo < hi) {
+        const mid = (lo + hi) >>> 1;
+        if (tau < taus[mid]) hi = mid;
+        else lo = mid + 1;
+      }
+      k = lo - 1 > this._last ? this._last : lo - 1;
+    }
+    const a = (tau - taus[k]) / this._h[k];
+    let s: number;
+    if (this._code === SPLINE) s = ((this._c3[k] * a + this._c2[k]) * a + this._c1[k]) * a + this._y0[k];
+    else if (this._code === SINE) s = this._dy[k] * (0.5 - 0.5 * Math.cos(Math.PI * a)) + this._y0[k];
+    else s = this._dy[k] * a + this._y0[k];
+    this._depthAt(i, t);
+    let span = this._dhi - this._dlo;
+    if (this._amp !== null) span *= this._amp[i];
+    let v = span * s + this._dlo;
+    const w = 1.0 - tau / this._anchorTau; // the anchor, decaying over the inspiration
+    if (w > 0.0) v += this._anchor[i] * w;
+    return v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v;
+  }
+
+  /**
+   * Every breather's volume now into `out[i]`, or (`weights`) its weights into `out[2i]`,
+   * `out[2i + 1]`: one pass over the arrays, the cycle kind and the options tested once.
+   */
+  private _evaluate(out: Floats, weights: boolean): void {
+    const t = this._time;
+    const n = this.n;
+    const start = this._start;
+    const period = this._period;
+    const lo = this._lo;
+    const hi = this._hi;
+    const anchor = this._anchor;
+    const amp = this._amp;
+    const p1 = this._pauseIn;
+    const peak = this._peak;
+    const anchorTau = this._anchorTau;
+    const taus = this._taus;
+    const y0 = this._y0;
+    const dy = this._dy;
+    const h = this._h;
+    const c1 = this._c1;
+    const c2 = this._c2;
+    const c3 = this._c3;
+    const code = this._code;
+    const inner = this._inner;
+    const last = this._last;
+    const seg = this._seg;
+    const knot = inner >= 1 ? taus[1] : 2.0;
+    const gliding = this._gliding && t < this._glideUntil;
+    const balances = this._balances;
+    const b = this._balance;
+    let chest = Math.min(1.0, 2.0 * b);
+    let belly = Math.min(1.0, 2.0 * (1.0 - b));
+    for (let i = 0; i < n; i++) {
+      // τ: inspiration and expiration are one straight map; a pause does not advance it
+      const T = period[i];
+      let x = t - start[i];
+      if (p1 !== 0.0) {
+        let paused = x - T * peak;
+        paused = paused < 0.0 ? 0.0 : paused > p1 ? p1 : paused;
+        x -= paused;
+      }
+      let tau = x / T;
+      tau = tau < 0.0 ? 0.0 : tau > 1.0 ? 1.0 : tau;
+      // the knot interval k: #{inner knots ≤ τ}
+      let k: number;
+      if (seg === null) {
+        k = tau >= knot ? 1 : 0;
+      } else { // from the one found last time (τ mostly moves forward within a run)
+        k = seg[i];
+        while (k < last && tau >= taus[k + 1]) k++;
+        while (k > 0 && tau < taus[k]) k--;
+        seg[i] = k;
+      }
+      const a = (tau - taus[k]) / h[k];
+      let s: number;
+      if (code === PIECEWISE) s = dy[k] * a + y0[k];
+      else if (code === SINE) s = dy[k] * (0.5 - 0.5 * Math.cos(Math.PI * a)) + y0[k];
+      else s = ((c3[k] * a + c2[k]) * a + c1[k]) * a + y0[k];
+      // the depth in force, the amplitude, the anchor
+      let l = lo[i];
+      let u = hi[i];
+      if (gliding) {
+        this._depthAt(i, t);
+        l = this._dlo;
+        u = this._dhi;
+      }
+      let span = u - l;
+      if (amp !== null) span *= amp[i];
+      let v = span * s + l;
+      const w = 1.0 - tau / anchorTau;
+      if (w > 0.0) v += anchor[i] * w;
+      v = v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v;
+      if (!weights) {
+        out[i] = v;
+        continue;
+      }
+      if (balances !== null) {
+        const bi = balances[i];
+        chest = Math.min(1.0, 2.0 * bi);
+        belly = Math.min(1.0, 2.0 * (1.0 - bi));
+      }
+      out[2 * i] = v * chest;
+      out[2 * i + 1] = v * belly;
+    }
+  }
+}
+
+/** `Ramp.value` from start to end at `a` ∈ (0, 1) of the glide (smoothstep), never past either end. */
+function glide(start: number, end: number, a: number): number {
+  const v = start + (end - start) * a * a * (3.0 - 2.0 * a);
+  const lo = start <= end ? start : end;
+  const hi = start <= end ? end : start;
+  return v < lo ? lo : v > hi ? hi : v;
+}
