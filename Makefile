@@ -11,7 +11,7 @@ JS_DIST   := js/dist/index.js
 VIEWER    := viewer/dist/index.html
 SCENARIOS := out/differential/scenarios.json
 
-.PHONY: setup test lint pytest jstest demo avatar stimuli bench vectors clean
+.PHONY: setup test lint format pytest jstest demo avatar stimuli bench vectors dist clean
 
 setup: $(STAMP) $(VALIDATOR) $(SURVEY) $(JS_DIST) $(VIEWER)
 
@@ -44,15 +44,22 @@ $(STAMP): python/pyproject.toml python/requirements.lock
 ## survey tests; TypeScript type check, vectors, properties and the differential test against Python)
 test: setup lint pytest jstest
 
+## lint: one style everywhere (ruff for Python; `make format` applies it)
 lint: setup
-	$(BIN)/ruff check python bench
+	$(BIN)/ruff check python bench tools
+	$(BIN)/ruff format --check python bench tools
+
+## format: apply the project's style (ruff format, ruff's import order)
+format: setup
+	$(BIN)/ruff check --select I --fix python bench tools
+	$(BIN)/ruff format python bench tools
 
 pytest: setup
 	$(BIN)/pytest python/tests -q
 
 jstest: setup
 	npm run typecheck -w js
-	$(BIN)/python python/tests/differential/make_scenarios.py $(SCENARIOS)
+	$(BIN)/python tools/differential/make_scenarios.py $(SCENARIOS)
 	npm test -w js
 	npm run typecheck -w viewer
 	npm test -w viewer
@@ -85,7 +92,7 @@ bench: setup
 
 ## vectors: regenerate spec/vectors/ from their scenarios (then review the diff)
 vectors: setup
-	$(BIN)/python spec/vectors/generate.py
+	$(BIN)/python tools/vectors/generate.py
 
 clean:
 	rm -rf $(VENV) out node_modules js/dist viewer/dist tools/gltf-validator/node_modules survey/node_modules survey/dist

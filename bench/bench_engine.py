@@ -19,6 +19,7 @@ import sys
 import time
 
 import numpy as np
+
 import respira
 from respira import Breather, BreatherBatch
 from respira.pattern import load_pattern
@@ -75,18 +76,35 @@ def bench_single() -> dict[str, float]:
         for _ in range(CALLS):
             step(state, DT)
 
-    return {name: median_seconds(fn) / CALLS * 1e6
-            for name, fn in (("update", updates), ("update_weights", updates_weights),
-                             ("baseline", baseline))}
+    return {
+        name: median_seconds(fn) / CALLS * 1e6
+        for name, fn in (("update", updates), ("update_weights", updates_weights), ("baseline", baseline))
+    }
 
 
 # ----- (b) a crowd --------------------------------------------------------------------------
 def spline_pattern():
-    return load_pattern({"name": "crowd", "layers": [{
-        "irregularity": 0.2,
-        "cycle": {"kind": "spline", "post_expiratory_pause": 0.3, "keyframes": [
-            {"time": 0, "volume": 0.05}, {"time": 0.35, "volume": 0.3}, {"time": 0.45, "volume": 0.28},
-            {"time": 0.8, "volume": 0.1}, {"time": 1, "volume": 0.05}]}}]})
+    return load_pattern(
+        {
+            "name": "crowd",
+            "layers": [
+                {
+                    "irregularity": 0.2,
+                    "cycle": {
+                        "kind": "spline",
+                        "post_expiratory_pause": 0.3,
+                        "keyframes": [
+                            {"time": 0, "volume": 0.05},
+                            {"time": 0.35, "volume": 0.3},
+                            {"time": 0.45, "volume": 0.28},
+                            {"time": 0.8, "volume": 0.1},
+                            {"time": 1, "volume": 0.05},
+                        ],
+                    },
+                }
+            ],
+        }
+    )
 
 
 def bench_batch(pattern, n: int = CROWD) -> dict[str, float]:
@@ -109,9 +127,14 @@ def bench_batch(pattern, n: int = CROWD) -> dict[str, float]:
         for _ in range(FRAMES):
             batch.update(DT)
 
-    per_second = {name: n * FRAMES / median_seconds(fn)
-                  for name, fn in (("update_volume", update_volume), ("update_weights", update_weights),
-                                   ("update", update_only))}
+    per_second = {
+        name: n * FRAMES / median_seconds(fn)
+        for name, fn in (
+            ("update_volume", update_volume),
+            ("update_weights", update_weights),
+            ("update", update_only),
+        )
+    }
     per_second["bytes"] = sum(v.nbytes for v in _arrays(batch)) / n
     return per_second
 
@@ -147,43 +170,63 @@ def main() -> None:
     t_start = time.perf_counter()
     single = bench_single()
     base = bench_numpy_baseline()
-    crowds = (("linear (neutral)", bench_batch(respira.neutral())),
-              ("sine", bench_batch(load_pattern({"layers": [{"cycle": {"kind": "sine"}}]}))),
-              ("spline, pause, irregularity 0.2", bench_batch(spline_pattern())))
+    crowds = (
+        ("linear (neutral)", bench_batch(respira.neutral())),
+        ("sine", bench_batch(load_pattern({"layers": [{"cycle": {"kind": "sine"}}]}))),
+        ("spline, pause, irregularity 0.2", bench_batch(spline_pattern())),
+    )
 
-    print(f"Python {platform.python_version()} ({platform.machine()}), numpy {np.__version__}, "
-          f"os.cpu_count() = {os.cpu_count()}, OPENBLAS_CORETYPE = "
-          f"{os.environ.get('OPENBLAS_CORETYPE', '(not set)')}; numpy's element-wise operations "
-          "run on one thread.")
+    print(
+        f"Python {platform.python_version()} ({platform.machine()}), numpy {np.__version__}, "
+        f"os.cpu_count() = {os.cpu_count()}, OPENBLAS_CORETYPE = "
+        f"{os.environ.get('OPENBLAS_CORETYPE', '(not set)')}; numpy's element-wise operations "
+        "run on one thread."
+    )
     print()
     print("| measurement | value | baseline (same run) | cost ÷ baseline cost | target | met |")
     print("|---|---:|---:|---:|---|:-:|")
 
     b = single["baseline"]
-    for key, label in (("update", "`Breather.update(1/60)`, neutral"),
-                       ("update_weights", "`Breather.update(1/60)` + `weights()`")):
+    for key, label in (
+        ("update", "`Breather.update(1/60)`, neutral"),
+        ("update_weights", "`Breather.update(1/60)` + `weights()`"),
+    ):
         us = single[key]
-        print(f"| {label} | {us:.2f} µs/call | {b:.3f} µs/call (Python triangle wave) | "
-              f"{us / b:.1f}× | ≤ {SINGLE_TARGET_US:g} µs | "
-              f"{'yes' if us <= SINGLE_TARGET_US else '**no**'} |")
+        print(
+            f"| {label} | {us:.2f} µs/call | {b:.3f} µs/call (Python triangle wave) | "
+            f"{us / b:.1f}× | ≤ {SINGLE_TARGET_US:g} µs | "
+            f"{'yes' if us <= SINGLE_TARGET_US else '**no**'} |"
+        )
     for label, res in crowds:
-        for key, what in (("update_volume", "update + `volume()`"), ("update_weights", "update + `weights()`"),
-                          ("update", "update alone")):
+        for key, what in (
+            ("update_volume", "update + `volume()`"),
+            ("update_weights", "update + `weights()`"),
+            ("update", "update alone"),
+        ):
             rate = res[key]
             if key == "update":  # no baseline: the baseline always evaluates
-                print(f"| `BreatherBatch` of {CROWD:,}, {label}: {what} | {rate / 1e6:.0f} M breather-updates/s"
-                      " | — | — | — | — |")
+                print(
+                    f"| `BreatherBatch` of {CROWD:,}, {label}: {what} | {rate / 1e6:.0f} M breather-updates/s"
+                    " | — | — | — | — |"
+                )
                 continue
-            print(f"| `BreatherBatch` of {CROWD:,}, {label}: {what} | {rate / 1e6:.1f} M breather-updates/s | "
-                  f"{base / 1e6:.1f} M/s (numpy triangle wave) | {base / rate:.1f}× | "
-                  f"≥ {BATCH_TARGET / 1e6:g} M/s | {'yes' if rate >= BATCH_TARGET else '**no**'} |")
+            print(
+                f"| `BreatherBatch` of {CROWD:,}, {label}: {what} | {rate / 1e6:.1f} M breather-updates/s | "
+                f"{base / 1e6:.1f} M/s (numpy triangle wave) | {base / rate:.1f}× | "
+                f"≥ {BATCH_TARGET / 1e6:g} M/s | {'yes' if rate >= BATCH_TARGET else '**no**'} |"
+            )
         print(f"| `BreatherBatch`, {label}: memory | {res['bytes']:.0f} bytes/breather | — | — | — | — |")
     print()
-    print(f"Median of {ROUNDS} rounds ({CALLS:,} calls or {FRAMES} frames of 1/60 s each); "
-          f"rates 10–30 breaths/min, random phases; total {time.perf_counter() - t_start:.1f} s.")
+    print(
+        f"Median of {ROUNDS} rounds ({CALLS:,} calls or {FRAMES} frames of 1/60 s each); "
+        f"rates 10–30 breaths/min, random phases; total {time.perf_counter() - t_start:.1f} s."
+    )
     if single["update"] > SINGLE_TARGET_US:
-        print("\nSingle-breather update is above target: profile with "
-              "`python -m cProfile -s tottime bench/bench_engine.py`.", file=sys.stderr)
+        print(
+            "\nSingle-breather update is above target: profile with "
+            "`python -m cProfile -s tottime bench/bench_engine.py`.",
+            file=sys.stderr,
+        )
 
 
 if __name__ == "__main__":

@@ -4,7 +4,7 @@ baseline measured in the same run.
 
 Rows, for 640×480 and for the default size (960×720), WebGL on llvmpipe (the default):
 
-- **pipeline, real viewer**: ``Renderer.render`` of 4 s of panic, control and expressive (the
+- **pipeline, real viewer**: ``RenderSession.render`` of 4 s of panic, control and expressive (the
   default avatar, idle motion, the study's staging), 1 browser and 2 at once (``study
   render`` uses 2); everything a ``respira study render`` does per frame: seek, deform, draw,
   FXAA, convert to yuv420p, read, send, encode.
@@ -36,9 +36,10 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "python" / "tests" / "render"))
 
-from render_helpers import VIEWER_DIST, make_standin
-from respira.render.capture import RenderPage
-from respira.render.render import DEFAULT_SIZE, Job, Renderer
+from render_helpers import VIEWER_DIST, make_standin  # noqa: E402
+
+from respira.render.capture import RenderPage  # noqa: E402
+from respira.render.render import DEFAULT_SIZE, Job, RenderSession  # noqa: E402
 
 STUDY_FRAMES = 6480  # 216 s at 30 frames/s
 TARGET = 30.0
@@ -55,9 +56,11 @@ async ({ n, fps }) => {
 """
 
 
-def pipeline(renderer: Renderer, size, seconds: float, workers: int, out: Path) -> float:
-    jobs = [Job("panic", c, out / f"{workers}-{size[0]}-{c}.mp4", size, seconds=seconds)
-            for c in ("control", "expressive")]
+def pipeline(renderer: RenderSession, size, seconds: float, workers: int, out: Path) -> float:
+    jobs = [
+        Job("panic", c, out / f"{workers}-{size[0]}-{c}.mp4", size, seconds=seconds)
+        for c in ("control", "expressive")
+    ]
     warm = [Job("joy", c, out / f"warm-{c}.mp4", size, seconds=0.5) for c in ("control", "expressive")]
     renderer.render(warm[:workers], workers=workers)  # warm up: browsers started, shaders compiled
     t0 = time.perf_counter()
@@ -65,7 +68,7 @@ def pipeline(renderer: Renderer, size, seconds: float, workers: int, out: Path) 
     return sum(r.frames for r in results) / (time.perf_counter() - t0)
 
 
-def drawing(renderer: Renderer, size, frames: int) -> float:
+def drawing(renderer: RenderSession, size, frames: int) -> float:
     page: RenderPage = renderer._page(0, size)
     staged = page.stage(Job("panic", "expressive", Path("x.mp4"), size).checked().stage_options())
     assert staged.frames >= frames
@@ -87,9 +90,9 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="bench-render-") as tmp:
         tmp = Path(tmp)
         standin = make_standin(tmp / "standin")
-        with Renderer(dist=standin) as r:
+        with RenderSession(dist=standin) as r:
             base = {size: pipeline(r, size, seconds, 1, tmp) for size in sizes}
-        with Renderer() as r:
+        with RenderSession() as r:
             for size in sizes:
                 label = f"{size[0]}×{size[1]}"
                 draw = drawing(r, size, args.frames)
@@ -97,21 +100,37 @@ def main() -> int:
                 two = pipeline(r, size, seconds, 2, tmp)
                 rows.append((f"pipeline, real viewer, 1 browser, {label}", one, base[size], size))
                 rows.append((f"pipeline, real viewer, 2 browsers, {label}", two, base[size], size))
-                rows.append((f"drawing only (no capture, no encoding), real viewer, {label}", draw, base[size],
-                             size))
-        with Renderer(gl="swiftshader") as r:
+                rows.append(
+                    (f"drawing only (no capture, no encoding), real viewer, {label}", draw, base[size], size)
+                )
+        with RenderSession(gl="swiftshader") as r:
             size = (640, 480)
-            rows.append(("pipeline on SwiftShader, real viewer, 2 browsers, 640×480",
-                         pipeline(r, size, seconds, 2, tmp), base[size], size))
-    print(f"Rendering benchmark — {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
-          f"{args.frames} frames per video\n")
-    print("| measurement | frames/s | baseline: same pipeline, trivial page | ÷ baseline | × real time (30/s) "
-          "| study (6480 frames) | target ≥ 30/s at 640×480 |")
+            rows.append(
+                (
+                    "pipeline on SwiftShader, real viewer, 2 browsers, 640×480",
+                    pipeline(r, size, seconds, 2, tmp),
+                    base[size],
+                    size,
+                )
+            )
+    print(
+        f"Rendering benchmark — {platform.machine()}, {os.cpu_count()} CPUs, "
+        f"Python {platform.python_version()}, "
+        f"{args.frames} frames per video\n"
+    )
+    print(
+        "| measurement | frames/s | baseline: same pipeline, trivial page | ÷ baseline | × real time (30/s) "
+        "| study (6480 frames) | target ≥ 30/s at 640×480 |"
+    )
     print("|---|---:|---:|---:|---:|---:|:-:|")
     for name, fps, b, size in rows:
-        met = ("yes" if fps >= TARGET else "no") if size == (640, 480) and name.startswith("pipeline") else "—"
-        print(f"| {name} | {fps:.1f} | {b:.1f} | {fps / b:.2f} | {fps / TARGET:.2f} | "
-              f"{STUDY_FRAMES / fps / 60:.1f} min | {met} |")
+        met = (
+            ("yes" if fps >= TARGET else "no") if size == (640, 480) and name.startswith("pipeline") else "—"
+        )
+        print(
+            f"| {name} | {fps:.1f} | {b:.1f} | {fps / b:.2f} | {fps / TARGET:.2f} | "
+            f"{STUDY_FRAMES / fps / 60:.1f} min | {met} |"
+        )
     return 0
 
 

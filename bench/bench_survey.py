@@ -67,9 +67,7 @@ class Server:
         match = READY.search(line)
         if not match:
             self.proc.kill()
-            raise SystemExit(
-                f"bench_survey: the server did not start: {line}{self.proc.stdout.read()}"
-            )
+            raise SystemExit(f"bench_survey: the server did not start: {line}{self.proc.stdout.read()}")
         self.url = f"http://127.0.0.1:{match.group(1)}"
         threading.Thread(target=self.proc.stdout.read, daemon=True).start()
 
@@ -97,9 +95,7 @@ async def measure(url: str) -> dict[str, float]:
             async with http.post(url + path, json=body, headers=headers) as r:
                 data = await r.json()
                 if r.status != expect:
-                    raise SystemExit(
-                        f"bench_survey: {path} answered {r.status}: {data}"
-                    )
+                    raise SystemExit(f"bench_survey: {path} answered {r.status}: {data}")
                 return data
 
         async def health():
@@ -160,14 +156,10 @@ async def measure(url: str) -> dict[str, float]:
                 CONCURRENCY,
             )
             timed += time.perf_counter() - t0
-        async with http.get(
-            url + "/api/admin/progress", headers={"Authorization": f"Bearer {TOKEN}"}
-        ) as r:
+        async with http.get(url + "/api/admin/progress", headers={"Authorization": f"Bearer {TOKEN}"}) as r:
             stored = (await r.json())["ratings"]["total"]
         if stored != 28 * PARTICIPANTS:
-            raise SystemExit(
-                f"bench_survey: {stored} ratings stored, expected {28 * PARTICIPANTS}"
-            )
+            raise SystemExit(f"bench_survey: {stored} ratings stored, expected {28 * PARTICIPANTS}")
         return {"ratings": 28 * PARTICIPANTS / timed, "health": health_rate}
 
 
@@ -208,9 +200,7 @@ def main() -> int:
                 conn.execute(f"CREATE SCHEMA {schema}")
             sep = "&" if "?" in args.pg else "?"
             try:
-                measured = run_backend(
-                    f"{args.pg}{sep}options={quote(f'-csearch_path={schema}')}", stimuli
-                )
+                measured = run_backend(f"{args.pg}{sep}options={quote(f'-csearch_path={schema}')}", stimuli)
             finally:
                 with psycopg.connect(args.pg, autocommit=True) as conn:
                     conn.execute(f"DROP SCHEMA {schema} CASCADE")
@@ -226,9 +216,7 @@ def main() -> int:
     ok = True
     for name, measured, target in results:
         if measured is None:
-            print(
-                f"| rating submissions, {name} | not measured (no --pg / $RESPIRA_TEST_PG) | | | |"
-            )
+            print(f"| rating submissions, {name} | not measured (no --pg / $RESPIRA_TEST_PG) | | | |")
             continue
         ratio = measured["ratings"] / measured["health"]
         print(

@@ -199,7 +199,7 @@ export class Breather {
       volume: this.volume(),
       balance: this.balance(),
       layers: [...this._stack].reverse().map((e) => ({
-        name: e.name, completed: e.done, rate: e.rate, depth: e.depth(t),
+        name: e.name, completed: e.completed, rate: e.rate, depth: e.depth(t),
       })),
       queued: this._queue.map((c) => c.kind),
     };
@@ -241,9 +241,9 @@ export class Breather {
   private _boundary(tb: number): void {
     const top = this._stack[this._stack.length - 1];
     const volume = top.volume(tb);
-    top.done += 1;
+    top.completed += 1;
     this._emit(tb, CYCLE_END, top);
-    if (top.done >= top.layer.repeat) {
+    if (top.completed >= top.layer.repeat) {
       this._stack.pop();
       this._emit(tb, LAYER_POPPED, top);
     }
@@ -447,6 +447,6 @@ export class Breather {
   }
 
   private _emit(t: number, type: EventType, entry: Entry): void {
-    this._events.push(t, type, entry.name, entry.done);
+    this._events.push(t, type, entry.name, entry.completed);
   }
 }

@@ -17,7 +17,7 @@ export class Entry {
   /** Runs started (a resumed, interrupted cycle starts a new run). */
   runs = 0;
   /** Repetitions completed. */
-  done = 0;
+  completed = 0;
   /** Breaths/min in force. */
   rate: number;
   readonly low: Ramp;

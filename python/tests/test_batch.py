@@ -21,8 +21,14 @@ TOL = 1e-9
 
 
 # ----- helpers ------------------------------------------------------------------------------
-def pattern_of(cycle: dict, *, irregularity: float = 0.0, layer_balance: float | None = None,
-               balance: float | None = None, rate: float | None = None) -> Pattern:
+def pattern_of(
+    cycle: dict,
+    *,
+    irregularity: float = 0.0,
+    layer_balance: float | None = None,
+    balance: float | None = None,
+    rate: float | None = None,
+) -> Pattern:
     layer: dict = {"name": "crowd", "cycle": cycle, "irregularity": irregularity}
     if layer_balance is not None:
         layer["balance"] = layer_balance
@@ -34,8 +40,13 @@ def pattern_of(cycle: dict, *, irregularity: float = 0.0, layer_balance: float |
     return load_pattern(raw)
 
 
-KEYFRAMES = [{"time": 0, "volume": 0.1}, {"time": 0.3, "volume": 0.45}, {"time": 0.4, "volume": 0.4},
-             {"time": 0.7, "volume": 0.2}, {"time": 1, "volume": 0.15}]
+KEYFRAMES = [
+    {"time": 0, "volume": 0.1},
+    {"time": 0.3, "volume": 0.45},
+    {"time": 0.4, "volume": 0.4},
+    {"time": 0.7, "volume": 0.2},
+    {"time": 1, "volume": 0.15},
+]
 
 
 def cycle_of(kind: str, pause_in: float = 0.0, pause_ex: float = 0.0) -> dict:
@@ -51,8 +62,7 @@ def cycle_of(kind: str, pause_in: float = 0.0, pause_ex: float = 0.0) -> dict:
 
 def twins(pattern: Pattern, n: int, rates, depths, seeds, phases=None, balance: float = 0.5):
     """A batch and the n Breathers it must equal (Breather i advanced by its phase shift)."""
-    batch = BreatherBatch(pattern, n, rates=rates, depths=depths, seeds=seeds, phases=phases,
-                          balance=balance)
+    batch = BreatherBatch(pattern, n, rates=rates, depths=depths, seeds=seeds, phases=phases, balance=balance)
     layer = pattern.layers[0]
     cycle = layer.cycle
     breathers = []
@@ -148,8 +158,9 @@ def scenarios(draw, phased=False):
     cycle = draw(cycles())
     irregularity = 0.0 if draw(st.booleans()) else draw(st.floats(0.0, 0.5))
     layer_balance = draw(st.none() | fraction)
-    pattern = pattern_of(cycle, irregularity=irregularity, layer_balance=layer_balance,
-                         balance=draw(st.none() | fraction))
+    pattern = pattern_of(
+        cycle, irregularity=irregularity, layer_balance=layer_balance, balance=draw(st.none() | fraction)
+    )
     rates = draw(st.lists(st.floats(1.0, 120.0), min_size=n, max_size=n))
     depths = draw(depth_pairs(n))
     seeds = draw(st.lists(st.integers(0, 2**32 - 1), min_size=n, max_size=n))
@@ -175,8 +186,9 @@ def test_batch_equals_breathers(scenario):
             b.update(dt)
         assert_same(batch, breathers)
         np.testing.assert_allclose(batch.rates, [b.state()["layers"][0]["rate"] for b in breathers])
-        np.testing.assert_allclose(batch.depths(), [b.state()["layers"][0]["depth"] for b in breathers],
-                                   rtol=0, atol=TOL)
+        np.testing.assert_allclose(
+            batch.depths(), [b.state()["layers"][0]["depth"] for b in breathers], rtol=0, atol=TOL
+        )
 
 
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -208,11 +220,21 @@ def test_every_kind_over_a_minute_of_frames(kind, irregularity):
     for step in range(1500):
         dt = float(rng.choice([1 / 60, 1 / 30, 0.0, rng.uniform(0, 0.2), rng.uniform(0, 3)]))
         if step % 150 == 75:
-            command_both(batch, breathers, ("rate", list(range(0, n, 2)),
-                                            (list(rng.uniform(2, 100, len(range(0, n, 2)))), IMMEDIATE)))
+            command_both(
+                batch,
+                breathers,
+                ("rate", list(range(0, n, 2)), (list(rng.uniform(2, 100, len(range(0, n, 2)))), IMMEDIATE)),
+            )
         if step % 150 == 100:
-            command_both(batch, breathers, ("rate", list(range(1, n, 3)),
-                                            (list(rng.uniform(2, 100, len(range(1, n, 3)))), AT_CYCLE_END)))
+            command_both(
+                batch,
+                breathers,
+                (
+                    "rate",
+                    list(range(1, n, 3)),
+                    (list(rng.uniform(2, 100, len(range(1, n, 3)))), AT_CYCLE_END),
+                ),
+            )
         if step % 200 == 30:
             sel = list(range(n))
             lo = list(rng.uniform(0.0, 0.3, n))
@@ -234,10 +256,12 @@ def test_every_kind_over_a_minute_of_frames(kind, irregularity):
 @pytest.mark.parametrize("knots", [2, 3, 66, 90])  # both interval seeks: comparisons and searchsorted
 def test_many_and_few_knots(kind, knots):
     rng = np.random.default_rng(knots)
-    times = np.concatenate([[0.0], np.sort(rng.choice(np.arange(1, 1000), knots - 2, replace=False)) / 1000,
-                            [1.0]])
-    frames = [{"time": float(t), "volume": float(v)} for t, v in zip(times, rng.uniform(0, 1, knots),
-                                                                     strict=True)]
+    times = np.concatenate(
+        [[0.0], np.sort(rng.choice(np.arange(1, 1000), knots - 2, replace=False)) / 1000, [1.0]]
+    )
+    frames = [
+        {"time": float(t), "volume": float(v)} for t, v in zip(times, rng.uniform(0, 1, knots), strict=True)
+    ]
     pattern = pattern_of({"kind": kind, "keyframes": frames}, irregularity=0.2)
     n = 5
     batch, breathers = twins(pattern, n, rng.uniform(20, 60, n), [(0.1, 0.6)] * n, np.arange(n))
@@ -287,8 +311,10 @@ def test_phase_is_the_start_position_in_the_cycle():
 @given(scenarios(phased=True), st.randoms(use_true_random=False))
 def test_frame_rate_independent(scenario, rnd):
     pattern, n, rates, depths, seeds, phases, balance, steps = scenario
-    coarse, fine = (BreatherBatch(pattern, n, rates=rates, depths=depths, seeds=seeds, phases=phases,
-                                  balance=balance) for _ in range(2))
+    coarse, fine = (
+        BreatherBatch(pattern, n, rates=rates, depths=depths, seeds=seeds, phases=phases, balance=balance)
+        for _ in range(2)
+    )
     for dt, command in steps:
         for batch in (coarse, fine):
             if command is not None:
@@ -354,8 +380,9 @@ def test_vectorised_noise_is_noise_py():
     runs = rng.integers(0, 2**32, 500, dtype=np.uint64).astype(np.uint32)
     h = _mix32(_mix32(seeds ^ np.uint32(0x9E3779B9)) ^ np.uint32(0))
     for c in (0, 1):
-        np.testing.assert_array_equal(_noise(h, runs, c), [noise(int(s), 0, int(r), c)
-                                                           for s, r in zip(seeds, runs, strict=True)])
+        np.testing.assert_array_equal(
+            _noise(h, runs, c), [noise(int(s), 0, int(r), c) for s, r in zip(seeds, runs, strict=True)]
+        )
 
 
 def test_at_cycle_end_waits_for_each_breathers_own_cycle_end():
@@ -370,8 +397,9 @@ def test_at_cycle_end_waits_for_each_breathers_own_cycle_end():
 
 
 def test_immediate_rate_keeps_the_volume_and_where_selects():
-    batch = BreatherBatch(pattern_of(cycle_of("sine", 0.5, 0.5)), 6, rates=np.linspace(8, 40, 6),
-                          phases=np.linspace(0, 0.9, 6))
+    batch = BreatherBatch(
+        pattern_of(cycle_of("sine", 0.5, 0.5)), 6, rates=np.linspace(8, 40, 6), phases=np.linspace(0, 0.9, 6)
+    )
     batch.update(0.9)
     before = batch.volume()
     batch.set_rate([100.0, 2.0], IMMEDIATE, where=[1, 4])
@@ -383,31 +411,34 @@ def test_immediate_rate_keeps_the_volume_and_where_selects():
 LINEAR = pattern_of(cycle_of("linear"))
 
 
-@pytest.mark.parametrize(("kwargs", "message"), [
-    ({"rates": [15, 20]}, r"rates: an array of shape \(2,\) is not a number or an array of shape \(3,\)"),
-    ({"rates": [[15], [20], [30]]}, r"rates: an array of shape \(3, 1\)"),
-    ({"rates": [15, math.nan, 20]}, r"rates\[1\]: NaN is not a finite number"),
-    ({"rates": math.inf}, r"rates: Infinity is not a finite number"),
-    ({"rates": [15, 20, 121]}, r"rates\[2\]: 121 is outside \[1, 120\] breaths/min"),
-    ({"rates": 0.5}, r"rates: 0.5 is outside \[1, 120\] breaths/min"),
-    ({"rates": "fast"}, r"rates: \"fast\" is not a number"),
-    ({"rates": True}, r"rates: true is not a number"),
-    ({"depths": (0.3, 0.2)}, r"depths: \[0.3, 0.2\] must rise \(low < high\)"),
-    ({"depths": [(0.1, 0.2), (0.2, 0.2), (0.1, 0.3)]}, r"depths\[1\]: \[0.2, 0.2\] must rise"),
-    ({"depths": [(0.1, 0.2), (0.2, 1.2), (0.1, 0.3)]}, r"depths\[1\]\[1\]: 1.2 is outside \[0, 1\]"),
-    ({"depths": [(0.1, 0.2), (0.2, 0.3), (math.nan, 0.3)]}, r"depths\[2\]\[0\]: NaN is not a finite"),
-    ({"depths": (0.1, 0.2, 0.3)}, r"depths: an array of shape \(3,\) is not a pair"),
-    ({"depths": np.zeros((3, 3))}, r"depths: an array of shape \(3, 3\)"),
-    ({"seeds": -1}, r"seeds: -1 is not an integer in \[0, 4294967295\]"),
-    ({"seeds": 2**32}, r"seeds: 4294967296 is not an integer"),
-    ({"seeds": [0, 1, 2**40]}, r"seeds\[2\]: 1099511627776 is not an integer"),
-    ({"seeds": [0, 1.5, 2]}, r"seeds: an array of float64 is not an integer"),
-    ({"seeds": [0, 1]}, r"seeds: an array of shape \(2,\)"),
-    ({"phases": 1.0}, r"phases: 1 is outside \[0, 1\)"),
-    ({"phases": [0, -0.1, 0]}, r"phases\[1\]: -0.1 is outside \[0, 1\)"),
-    ({"phases": [0, 0, math.nan]}, r"phases\[2\]: NaN is not a finite number"),
-    ({"balance": 1.5}, r"balance: 1.5 is outside \[0, 1\]"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"rates": [15, 20]}, r"rates: an array of shape \(2,\) is not a number or an array of shape \(3,\)"),
+        ({"rates": [[15], [20], [30]]}, r"rates: an array of shape \(3, 1\)"),
+        ({"rates": [15, math.nan, 20]}, r"rates\[1\]: NaN is not a finite number"),
+        ({"rates": math.inf}, r"rates: Infinity is not a finite number"),
+        ({"rates": [15, 20, 121]}, r"rates\[2\]: 121 is outside \[1, 120\] breaths/min"),
+        ({"rates": 0.5}, r"rates: 0.5 is outside \[1, 120\] breaths/min"),
+        ({"rates": "fast"}, r"rates: \"fast\" is not a number"),
+        ({"rates": True}, r"rates: true is not a number"),
+        ({"depths": (0.3, 0.2)}, r"depths: \[0.3, 0.2\] must rise \(low < high\)"),
+        ({"depths": [(0.1, 0.2), (0.2, 0.2), (0.1, 0.3)]}, r"depths\[1\]: \[0.2, 0.2\] must rise"),
+        ({"depths": [(0.1, 0.2), (0.2, 1.2), (0.1, 0.3)]}, r"depths\[1\]\[1\]: 1.2 is outside \[0, 1\]"),
+        ({"depths": [(0.1, 0.2), (0.2, 0.3), (math.nan, 0.3)]}, r"depths\[2\]\[0\]: NaN is not a finite"),
+        ({"depths": (0.1, 0.2, 0.3)}, r"depths: an array of shape \(3,\) is not a pair"),
+        ({"depths": np.zeros((3, 3))}, r"depths: an array of shape \(3, 3\)"),
+        ({"seeds": -1}, r"seeds: -1 is not an integer in \[0, 4294967295\]"),
+        ({"seeds": 2**32}, r"seeds: 4294967296 is not an integer"),
+        ({"seeds": [0, 1, 2**40]}, r"seeds\[2\]: 1099511627776 is not an integer"),
+        ({"seeds": [0, 1.5, 2]}, r"seeds: an array of float64 is not an integer"),
+        ({"seeds": [0, 1]}, r"seeds: an array of shape \(2,\)"),
+        ({"phases": 1.0}, r"phases: 1 is outside \[0, 1\)"),
+        ({"phases": [0, -0.1, 0]}, r"phases\[1\]: -0.1 is outside \[0, 1\)"),
+        ({"phases": [0, 0, math.nan]}, r"phases\[2\]: NaN is not a finite number"),
+        ({"balance": 1.5}, r"balance: 1.5 is outside \[0, 1\]"),
+    ],
+)
 def test_bad_constructor_arguments(kwargs, message):
     with pytest.raises(CommandError, match=message):
         BreatherBatch(LINEAR, 3, **kwargs)
@@ -425,12 +456,19 @@ def test_patterns_a_batch_cannot_play():
     with pytest.raises(PatternError, match=r"\"relief\" has 2 layers"):
         BreatherBatch(respira.affect("relief"), 3)
     hold = Pattern((Layer(Cycle.hold(2.0), repeat=INFINITE),))
-    with pytest.raises(PatternError, match=r"layers\[0\].cycle.kind: \"hold\" is not one of linear, sine, "
-                                           r"keyframe, spline"):
+    with pytest.raises(
+        PatternError,
+        match=r"layers\[0\].cycle.kind: \"hold\" is not one of linear, sine, "
+        r"keyframe, spline",
+    ):
         BreatherBatch(hold, 3)
-    absolute = pattern_of({"kind": "keyframe", "domain": "absolute",
-                           "keyframes": [{"time": 0, "volume": 0.1}, {"time": 2, "volume": 0.3},
-                                         {"time": 4, "volume": 0.1}]})
+    absolute = pattern_of(
+        {
+            "kind": "keyframe",
+            "domain": "absolute",
+            "keyframes": [{"time": 0, "volume": 0.1}, {"time": 2, "volume": 0.3}, {"time": 4, "volume": 0.1}],
+        }
+    )
     with pytest.raises(PatternError, match=r"layers\[0\].cycle.domain: \"absolute\" is not \"relative\""):
         BreatherBatch(absolute, 3)
     with pytest.raises(PatternError, match=r"layers\[0\].repeat: 3 ends the pattern"):
@@ -452,29 +490,38 @@ def assert_refused(batch: BreatherBatch, call, message: str) -> None:
     np.testing.assert_array_equal(batch.rates, twin.rates)
 
 
-@pytest.mark.parametrize(("call", "message"), [
-    (lambda b: b.update(-1.0), r"dt: -1 is not a finite number of seconds ≥ 0"),
-    (lambda b: b.update(math.nan), r"dt: NaN is not a finite number"),
-    (lambda b: b.update(math.inf), r"dt: Infinity is not a finite number"),
-    (lambda b: b.update("1"), r"dt: str is not a finite number"),
-    (lambda b: b.set_rate(200), r"rates: 200 is outside \[1, 120\] breaths/min"),
-    (lambda b: b.set_rate([20, math.nan, 20, 20], IMMEDIATE), r"rates\[1\]: NaN is not a finite number"),
-    (lambda b: b.set_rate([20, 30]), r"rates: an array of shape \(2,\) is not a number or an array of "
-                                     r"shape \(4,\)"),
-    (lambda b: b.set_rate([20, 30, 40], where=[0, 1]), r"shape \(2,\)"),
-    (lambda b: b.set_rate(20, "later"), r"transition: \"later\" is not one of at_cycle_end, immediate"),
-    (lambda b: b.set_rate(20, where=[0, 4]), r"where\[1\]: 4 is outside \[0, 3\]"),
-    (lambda b: b.set_rate(20, where=[1, 1]), r"where: an index appears more than once"),
-    (lambda b: b.set_rate(20, where=[True, False]), r"where: a mask of shape \(2,\) is not of shape \(4,\)"),
-    (lambda b: b.set_rate(20, where=[0.5]), r"where: expected a boolean mask"),
-    (lambda b: b.set_depth(0.3, 0.2, IMMEDIATE), r"depth: \[0.3, 0.2\] must rise \(low < high\)"),
-    (lambda b: b.set_depth([0.1, 0.3, 0.1, 0.1], 0.25), r"depth\[1\]: \[0.3, 0.25\] must rise"),
-    (lambda b: b.set_depth(-0.1, 0.2), r"low: -0.1 is outside \[0, 1\]"),
-    (lambda b: b.set_depth(0.1, [0.2, 0.2, 2.0, 0.2]), r"high\[2\]: 2 is outside \[0, 1\]"),
-    (lambda b: b.set_depth(0.1, 0.3, IMMEDIATE, ramp=61), r"ramp: 61 is outside \[0.05, 60\] s"),
-    (lambda b: b.set_depth(0.1, 0.3, IMMEDIATE, ramp=math.nan), r"ramp: NaN is not a finite number"),
-    (lambda b: b.set_depth(0.1, 0.3, "soon"), r"transition: \"soon\" is not one of"),
-])
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda b: b.update(-1.0), r"dt: -1 is not a finite number of seconds ≥ 0"),
+        (lambda b: b.update(math.nan), r"dt: NaN is not a finite number"),
+        (lambda b: b.update(math.inf), r"dt: Infinity is not a finite number"),
+        (lambda b: b.update("1"), r"dt: str is not a finite number"),
+        (lambda b: b.set_rate(200), r"rates: 200 is outside \[1, 120\] breaths/min"),
+        (lambda b: b.set_rate([20, math.nan, 20, 20], IMMEDIATE), r"rates\[1\]: NaN is not a finite number"),
+        (
+            lambda b: b.set_rate([20, 30]),
+            r"rates: an array of shape \(2,\) is not a number or an array of "
+            r"shape \(4,\)",
+        ),
+        (lambda b: b.set_rate([20, 30, 40], where=[0, 1]), r"shape \(2,\)"),
+        (lambda b: b.set_rate(20, "later"), r"transition: \"later\" is not one of at_cycle_end, immediate"),
+        (lambda b: b.set_rate(20, where=[0, 4]), r"where\[1\]: 4 is outside \[0, 3\]"),
+        (lambda b: b.set_rate(20, where=[1, 1]), r"where: an index appears more than once"),
+        (
+            lambda b: b.set_rate(20, where=[True, False]),
+            r"where: a mask of shape \(2,\) is not of shape \(4,\)",
+        ),
+        (lambda b: b.set_rate(20, where=[0.5]), r"where: expected a boolean mask"),
+        (lambda b: b.set_depth(0.3, 0.2, IMMEDIATE), r"depth: \[0.3, 0.2\] must rise \(low < high\)"),
+        (lambda b: b.set_depth([0.1, 0.3, 0.1, 0.1], 0.25), r"depth\[1\]: \[0.3, 0.25\] must rise"),
+        (lambda b: b.set_depth(-0.1, 0.2), r"low: -0.1 is outside \[0, 1\]"),
+        (lambda b: b.set_depth(0.1, [0.2, 0.2, 2.0, 0.2]), r"high\[2\]: 2 is outside \[0, 1\]"),
+        (lambda b: b.set_depth(0.1, 0.3, IMMEDIATE, ramp=61), r"ramp: 61 is outside \[0.05, 60\] s"),
+        (lambda b: b.set_depth(0.1, 0.3, IMMEDIATE, ramp=math.nan), r"ramp: NaN is not a finite number"),
+        (lambda b: b.set_depth(0.1, 0.3, "soon"), r"transition: \"soon\" is not one of"),
+    ],
+)
 def test_refused_commands_leave_the_batch_as_it_was(call, message):
     batch = BreatherBatch(LINEAR, 4, rates=np.linspace(10, 30, 4))
     batch.update(1.3)

@@ -52,13 +52,15 @@ def test_events_of_one_cycle_and_their_exact_times():
 
 def test_relative_keyframes_are_time_warped_to_the_rate_and_absolute_ones_set_it():
     frames = [{"time": 0, "volume": 0.1}, {"time": 0.25, "volume": 0.5}, {"time": 1, "volume": 0.1}]
-    rel = Breather(load_pattern({"layers": [{"cycle": {"kind": "keyframe", "keyframes": frames},
-                                             "rate": 30}]}))
+    rel = Breather(
+        load_pattern({"layers": [{"cycle": {"kind": "keyframe", "keyframes": frames}, "rate": 30}]})
+    )
     rel.update(0.5)  # 30 bpm → 2 s cycle; τ = 0.25 at 0.5 s
     assert rel.volume() == pytest.approx(0.5)
     secs = [{"time": 0, "volume": 0.1}, {"time": 0.5, "volume": 0.5}, {"time": 3, "volume": 0.1}]
-    ab = Breather(load_pattern({"layers": [{"cycle": {"kind": "keyframe", "domain": "absolute",
-                                                     "keyframes": secs}}]}))
+    ab = Breather(
+        load_pattern({"layers": [{"cycle": {"kind": "keyframe", "domain": "absolute", "keyframes": secs}}]})
+    )
     ab.update(3.0)
     assert [e.time for e in ab.drain_events() if e.type == "cycle_end"] == [3.0]
     ab.update(0.5)
@@ -89,8 +91,9 @@ def test_ie_ratio_moves_the_peak():
 
 def test_repetitions_are_counted_and_the_layer_below_resumes_at_its_cycle_start():
     b = neutral()
-    fast = load_layer({"name": "fast", "cycle": {"kind": "linear"}, "rate": 60, "depth": [0.05, 0.2],
-                       "repeat": 3})
+    fast = load_layer(
+        {"name": "fast", "cycle": {"kind": "linear"}, "rate": 60, "depth": [0.05, 0.2], "repeat": 3}
+    )
     b.push(fast)  # at the end of the neutral cycle (t = 4)
     b.update(3.0)
     assert b.layers == ["quiet"]
@@ -117,8 +120,12 @@ def test_order_of_events_at_one_boundary():
     b.push(load_layer({"name": "two", "cycle": {"kind": "linear"}, "rate": 30, "repeat": 1}))
     b.update(2.0)
     ev = [(e.type, e.layer) for e in b.drain_events() if e.time == 6.0]
-    assert ev == [("cycle_end", "one"), ("layer_popped", "one"), ("layer_pushed", "two"),
-                  ("inspiration_onset", "two")]
+    assert ev == [
+        ("cycle_end", "one"),
+        ("layer_popped", "one"),
+        ("layer_pushed", "two"),
+        ("inspiration_onset", "two"),
+    ]
 
 
 def test_immediate_push_starts_from_the_current_volume():
@@ -193,8 +200,9 @@ def test_depth_glides_when_changed_immediately():
 def test_balance_follows_the_layer_and_glides_back():
     b = neutral()
     b.update(4.0)
-    belly = load_layer({"name": "belly laugh", "cycle": {"kind": "linear"}, "rate": 60, "repeat": 3,
-                        "balance": 0.3})
+    belly = load_layer(
+        {"name": "belly laugh", "cycle": {"kind": "linear"}, "rate": 60, "repeat": 3, "balance": 0.3}
+    )
     b.push(belly, "immediate")  # balance 0.3 while it plays
     assert b.balance() == pytest.approx(0.5)
     b.update(1.0)
@@ -220,8 +228,10 @@ def test_set_pattern_immediately_replaces_the_stack_without_a_jump():
 
 def test_queued_pop_removes_the_layer_that_was_on_top():
     b = neutral()
-    b.push(load_layer({"name": "deep", "cycle": {"kind": "linear"}, "rate": 30, "repeat": "infinite"}),
-           "immediate")
+    b.push(
+        load_layer({"name": "deep", "cycle": {"kind": "linear"}, "rate": 30, "repeat": "infinite"}),
+        "immediate",
+    )
     b.pop()
     b.update(1.0)
     assert b.layers == ["deep", "quiet"]
@@ -235,18 +245,30 @@ def test_refused_commands_change_nothing():
     b = neutral()
     b.update(1.25)
     before = b.state()
-    for bad in (lambda: b.set_rate(0), lambda: b.set_rate(math.nan), lambda: b.set_rate(200),
-                lambda: b.set_depth(0.3, 0.2), lambda: b.push([]), lambda: b.pop(),
-                lambda: b.gesture("sneeze"), lambda: b.suspend(0), lambda: b.update(-1),
-                lambda: b.update(math.inf), lambda: b.set_pattern("panic"),
-                lambda: b.push(load_layer({"cycle": {"kind": "hold", "duration": 1}}), "later")):
+    for bad in (
+        lambda: b.set_rate(0),
+        lambda: b.set_rate(math.nan),
+        lambda: b.set_rate(200),
+        lambda: b.set_depth(0.3, 0.2),
+        lambda: b.push([]),
+        lambda: b.pop(),
+        lambda: b.gesture("sneeze"),
+        lambda: b.suspend(0),
+        lambda: b.update(-1),
+        lambda: b.update(math.inf),
+        lambda: b.set_pattern("panic"),
+        lambda: b.push(load_layer({"cycle": {"kind": "hold", "duration": 1}}), "later"),
+    ):
         with pytest.raises(respira.RespiraError):
             bad()
     assert b.state() == before
-    assert str(pytest.raises(CommandError, b.set_rate, 200).value) == \
-        "rate: 200 is outside [1, 120] breaths/min"
-    assert str(pytest.raises(respira.UnknownNameError, b.gesture, "sneeze").value) == \
-        'gesture: "sneeze" is not one of laugh, sigh, startle, yawn'
+    assert (
+        str(pytest.raises(CommandError, b.set_rate, 200).value) == "rate: 200 is outside [1, 120] breaths/min"
+    )
+    assert (
+        str(pytest.raises(respira.UnknownNameError, b.gesture, "sneeze").value)
+        == 'gesture: "sneeze" is not one of laugh, sigh, startle, yawn'
+    )
 
 
 def test_irregularity_is_seeded_and_reproducible():
@@ -293,9 +315,11 @@ def test_odd_arguments_get_messages_not_crashes():
         (lambda: b.update(True), "dt: true is outside [0, 3600] s"),
         (lambda: b.set_rate(10**400), "rate: Infinity is not a finite number"),
         (lambda: b.gesture(["sigh"]), 'gesture: ["sigh"] is not one of laugh, sigh, startle, yawn'),
-        (lambda: respira.affect(["panic"]),
-         'state: ["panic"] is not one of neutral, excitement, relaxation, focus, pain, relief, boredom, '
-         'anger, fear, panic, disgust, surprise, startle, sadness, joy'),
+        (
+            lambda: respira.affect(["panic"]),
+            'state: ["panic"] is not one of neutral, excitement, relaxation, focus, pain, relief, boredom, '
+            "anger, fear, panic, disgust, surprise, startle, sadness, joy",
+        ),
         (lambda: respira.Layer("sine"), 'cycle: "sine" is not a Cycle'),
     ]:
         with pytest.raises(respira.RespiraError) as info:

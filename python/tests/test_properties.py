@@ -116,13 +116,19 @@ def patterns(draw) -> dict:
 
 @st.composite
 def commands(draw) -> dict:
-    which = draw(st.sampled_from(["push", "pop", "set_pattern", "gesture", "suspend", "set_rate",
-                                  "set_depth", "set_balance"]))
+    which = draw(
+        st.sampled_from(
+            ["push", "pop", "set_pattern", "gesture", "suspend", "set_rate", "set_depth", "set_balance"]
+        )
+    )
     transition = draw(st.sampled_from(TRANSITIONS))
     if which == "push":
         if draw(st.integers(0, 3)) == 0:
-            return {"command": "push", "layer": {"gesture": draw(st.sampled_from(GESTURES))},
-                    "transition": transition}
+            return {
+                "command": "push",
+                "layer": {"gesture": draw(st.sampled_from(GESTURES))},
+                "transition": transition,
+            }
         repeat = draw(st.one_of(st.integers(1, 3), st.just("infinite")))
         return {"command": "push", "layer": draw(layers(repeat=repeat)), "transition": transition}
     if which == "pop":
@@ -137,15 +143,21 @@ def commands(draw) -> dict:
         return {"command": "set_rate", "rate": draw(st.floats(1.0, 120.0)), "transition": transition}
     if which == "set_depth":
         lo = draw(st.floats(0.0, 0.9))
-        return {"command": "set_depth", "depth": [lo, draw(st.floats(lo + 0.01, 1.0))],
-                "transition": transition, "ramp": draw(st.floats(0.1, 2.0))}
+        return {
+            "command": "set_depth",
+            "depth": [lo, draw(st.floats(lo + 0.01, 1.0))],
+            "transition": transition,
+            "ramp": draw(st.floats(0.1, 2.0)),
+        }
     return {"command": "set_balance", "balance": draw(st.floats(0.0, 1.0)), "ramp": draw(st.floats(0.0, 2.0))}
 
 
 #: (time, command) pairs, times non-decreasing from 0.
 schedules = st.lists(st.tuples(st.floats(0.0, 4.0), commands()), max_size=6).map(
-    lambda items: [(t, c) for t, c in zip(np.cumsum([d for d, _ in items]).tolist(), [c for _, c in items],
-                                          strict=True)])
+    lambda items: [
+        (t, c) for t, c in zip(np.cumsum([d for d, _ in items]).tolist(), [c for _, c in items], strict=True)
+    ]
+)
 
 
 # ----- driving a breather -------------------------------------------------------------------
@@ -218,8 +230,9 @@ def run(raw: dict, schedule, checkpoints, steps, seed: int = 0, on_command=None,
     """Play ``schedule`` (commands at exact times) and visit ``checkpoints`` (times): returns
     the (time, volume, weights, events drained) at each checkpoint and the command outcomes."""
     b = breather(raw, seed)
-    timeline = sorted([(t, 0, i) for i, (t, _) in enumerate(schedule)]
-                      + [(t, 1, i) for i, t in enumerate(checkpoints)])
+    timeline = sorted(
+        [(t, 0, i) for i, (t, _) in enumerate(schedule)] + [(t, 1, i) for i, t in enumerate(checkpoints)]
+    )
     seen, outcomes = [], []
     for t, what, i in timeline:
         advance_to(b, t, steps)
@@ -249,20 +262,40 @@ def assert_in_unit_range(b: Breather) -> None:
 @PROPS
 @given(raw=patterns(), schedule=schedules, seed=st.integers(0, 2**32 - 1), rng_seed=st.integers(0, 2**16))
 @example(  # a balance ramp between subnormal values once rounded to -5e-324 (found by Hypothesis)
-    raw={"layers": [{"cycle": {"kind": "linear"}, "balance": 5e-324, "repeat": 1},
-                    {"cycle": {"kind": "linear"}, "balance": 0.0}], "balance": 0.0},
-    schedule=[], seed=0, rng_seed=1)
+    raw={
+        "layers": [
+            {"cycle": {"kind": "linear"}, "balance": 5e-324, "repeat": 1},
+            {"cycle": {"kind": "linear"}, "balance": 0.0},
+        ],
+        "balance": 0.0,
+    },
+    schedule=[],
+    seed=0,
+    rng_seed=1,
+)
 def test_volume_and_weights_stay_finite_and_in_the_unit_interval(raw, schedule, seed, rng_seed):
     rng = random.Random(rng_seed)
     horizon = (schedule[-1][0] if schedule else 0.0) + 20.0
     points = sorted(rng.uniform(0, horizon) for _ in range(40))
-    run(raw, schedule, points, partition("random", rng), seed,
-        on_command=lambda b, _v, _c: assert_in_unit_range(b), on_point=assert_in_unit_range)
+    run(
+        raw,
+        schedule,
+        points,
+        partition("random", rng),
+        seed,
+        on_command=lambda b, _v, _c: assert_in_unit_range(b),
+        on_point=assert_in_unit_range,
+    )
 
 
 @PROPS
-@given(raw=patterns(), schedule=schedules, seed=st.integers(0, 2**32 - 1), rng_seed=st.integers(0, 2**16),
-       other=st.sampled_from(["60", "144", "big"]))
+@given(
+    raw=patterns(),
+    schedule=schedules,
+    seed=st.integers(0, 2**32 - 1),
+    rng_seed=st.integers(0, 2**16),
+    other=st.sampled_from(["60", "144", "big"]),
+)
 def test_frame_rate_independence(raw, schedule, seed, rng_seed, other):
     rng = random.Random(rng_seed)
     horizon = (schedule[-1][0] if schedule else 0.0) + 15.0
@@ -285,8 +318,9 @@ def test_immediate_commands_and_cycle_end_transitions_do_not_jump(raw, schedule,
         assert abs(b.volume() - before) <= 1e-12, (cmd, before, b.volume())
 
     horizon = (schedule[-1][0] if schedule else 0.0) + 12.0
-    seen, _, _ = run(raw, schedule, [horizon], partition("big", random.Random(0)), seed,
-                     on_command=no_jump_at_command)
+    seen, _, _ = run(
+        raw, schedule, [horizon], partition("big", random.Random(0)), seed, on_command=no_jump_at_command
+    )
     ends = sorted({e.time for e in seen[0][3] if e.type == "cycle_end" and EPS < e.time < horizon - EPS})
     for tb in ends[:6]:
         probe, _, _ = run(raw, schedule, [tb - EPS, tb + EPS], partition("big", random.Random(0)), seed)
@@ -295,8 +329,14 @@ def test_immediate_commands_and_cycle_end_transitions_do_not_jump(raw, schedule,
 
 
 @PROPS
-@given(raw=patterns(), probe=st.data(), n=st.integers(1, 4), transition=st.sampled_from(TRANSITIONS),
-       at=st.floats(0.0, 5.0), seed=st.integers(0, 2**32 - 1))
+@given(
+    raw=patterns(),
+    probe=st.data(),
+    n=st.integers(1, 4),
+    transition=st.sampled_from(TRANSITIONS),
+    at=st.floats(0.0, 5.0),
+    seed=st.integers(0, 2**32 - 1),
+)
 def test_a_pushed_layer_plays_exactly_its_repetitions_then_pops(raw, probe, n, transition, at, seed):
     layer = probe.draw(layers(repeat=n, name="probe"))
     b = breather(raw, seed)
@@ -307,7 +347,7 @@ def test_a_pushed_layer_plays_exactly_its_repetitions_then_pops(raw, probe, n, t
         b.update(7.25)
     mine = [e for e in b.drain_events() if e.layer == "probe"]
     kinds = [(e.type, e.completed) for e in mine if e.type in ("cycle_end", "layer_popped", "layer_pushed")]
-    expected = ([("layer_pushed", 0)] + [("cycle_end", k) for k in range(1, n + 1)] + [("layer_popped", n)])
+    expected = [("layer_pushed", 0)] + [("cycle_end", k) for k in range(1, n + 1)] + [("layer_popped", n)]
     assert kinds == expected
     assert mine[-1].type == "layer_popped"
     assert "probe" not in b.layers
@@ -345,5 +385,11 @@ def test_evaluation_is_pure(raw, schedule, seed, rng_seed):
 
     rng = random.Random(rng_seed)
     horizon = (schedule[-1][0] if schedule else 0.0) + 10.0
-    run(raw, schedule, sorted(rng.uniform(0, horizon) for _ in range(10)), partition("random", rng), seed,
-        on_point=pure)
+    run(
+        raw,
+        schedule,
+        sorted(rng.uniform(0, horizon) for _ in range(10)),
+        partition("random", rng),
+        seed,
+        on_point=pure,
+    )

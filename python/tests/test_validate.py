@@ -117,8 +117,11 @@ RANGE_CASES = [
         cycle(kind="hold", duration=60.5),
         "layers[0].cycle.duration: 60.5 is outside [0.05, 60] s",
     ),
-    ("hold negative", cycle(kind="hold", duration=-2),
-     "layers[0].cycle.duration: -2 is outside [0.05, 60] s"),
+    (
+        "hold negative",
+        cycle(kind="hold", duration=-2),
+        "layers[0].cycle.duration: -2 is outside [0.05, 60] s",
+    ),
     # ie_ratio outside [0.1, 10]
     (
         "ie_ratio below 0.1",

@@ -1,8 +1,8 @@
 """The conformance vectors (spec/vectors/, format in spec/vectors/README.md) replayed on the engine.
 
 Every file is checked against spec/schema/vectors.schema.json, every case is replayed with the
-README's rules (one test per case), and the files must be what spec/vectors/generate.py writes
-now, so that stale vectors fail.
+README's rules (one test per case), and the files must be what the generator writes
+now (tools/vectors/generate.py), so that stale vectors fail.
 """
 
 from __future__ import annotations
@@ -16,13 +16,14 @@ from pathlib import Path
 import pytest
 from jsonschema import Draft202012Validator
 
-from respira import Breather, PatternError, RespiraError, gestures, load_pattern
-from respira.script import perform
+from respira import PatternError, gestures, load_pattern
+from respira.script import play
 
 ROOT = Path(__file__).resolve().parents[2]
 VECTORS = ROOT / "spec" / "vectors"
 SCHEMA = ROOT / "spec" / "schema" / "vectors.schema.json"
 PATTERN_SCHEMA = ROOT / "spec" / "schema" / "pattern.schema.json"
+GENERATOR = ROOT / "tools" / "vectors" / "generate.py"
 
 MIN_SCENARIOS = 60
 MIN_VALIDATION = 15
@@ -62,30 +63,11 @@ def case_id(item: tuple[str, dict, float | None]) -> str:
 
 
 def replay(case: dict) -> list[dict]:
-    """Perform a scenario's steps; returns the samples. Raises AssertionError when an error
-    step does not raise exactly its message or leaves the breather changed."""
-    lib = gestures()
-    inp = case["input"]
-    breather = Breather(load_pattern(inp["pattern"], lib), seed=inp.get("seed", 0),
-                        balance=inp.get("balance", 0.5))
-    samples: list[dict] = []
-    for i, step in enumerate(case["steps"]):
-        if "sample" in step:
-            samples.append({"label": step["sample"], "time": breather.time, "volume": breather.volume(),
-                            "weights": breather.weights(),
-                            "events": [e.to_json() for e in breather.drain_events()]})
-            continue
-        if "error" not in step:
-            perform(breather, step, lib)
-            continue
-        before = breather.state()
-        try:
-            perform(breather, step, lib)
-        except RespiraError as error:
-            assert str(error) == step["error"], f"step {i}: message {str(error)!r}"
-        else:
-            raise AssertionError(f"step {i}: expected the error {step['error']!r}, nothing was raised")
-        assert breather.state() == before, f"step {i}: the refused command changed the breather"
+    """Perform a scenario's steps with the one scenario player; returns the samples. Raises
+    AssertionError when an error step does not raise exactly its message or leaves the breather
+    changed."""
+    samples, problems = play(case)
+    assert not problems, "; ".join(problems)
     return samples
 
 
@@ -100,17 +82,21 @@ def compare(expect: list[dict], got: list[dict], tol: float) -> None:
         where = f"sample {want['label']!r}"
         assert have["label"] == want["label"], f"{where}: label {have['label']!r}"
         assert close(have["time"], want["time"], tol), f"{where}: time {have['time']!r} != {want['time']!r}"
-        assert close(have["volume"], want["volume"], tol), \
+        assert close(have["volume"], want["volume"], tol), (
             f"{where}: volume {have['volume']!r} != {want['volume']!r}"
+        )
         assert set(have["weights"]) == set(want["weights"]), f"{where}: weights {sorted(have['weights'])}"
         for target, value in want["weights"].items():
-            assert close(have["weights"][target], value, tol), \
+            assert close(have["weights"][target], value, tol), (
                 f"{where}: {target} {have['weights'][target]!r} != {value!r}"
-        assert len(have["events"]) == len(want["events"]), \
+            )
+        assert len(have["events"]) == len(want["events"]), (
             f"{where}: {len(have['events'])} events, expected {len(want['events'])}: {have['events']}"
+        )
         for j, (e, w) in enumerate(zip(have["events"], want["events"], strict=True)):
-            assert (e["type"], e["layer"], e["completed"]) == (w["type"], w["layer"], w["completed"]), \
+            assert (e["type"], e["layer"], e["completed"]) == (w["type"], w["layer"], w["completed"]), (
                 f"{where}: event {j} is {e}, expected {w}"
+            )
             assert close(e["time"], w["time"], tol), f"{where}: event {j} time {e['time']!r} != {w['time']!r}"
 
 
@@ -154,8 +140,20 @@ def test_there_are_enough_cases_in_every_area():
     assert len(SCENARIOS) >= MIN_SCENARIOS
     assert len(VALIDATIONS) >= MIN_VALIDATION
     areas = {path.split("/")[0] for path, _, _ in CASES}
-    assert {"cycles", "time", "stack", "transitions", "anchor", "params", "irregularity", "events",
-            "boundaries", "errors", "presets", "validation"} <= areas
+    assert {
+        "cycles",
+        "time",
+        "stack",
+        "transitions",
+        "anchor",
+        "params",
+        "irregularity",
+        "events",
+        "boundaries",
+        "errors",
+        "presets",
+        "validation",
+    } <= areas
     ids = [case_id(c) for c in CASES]
     assert len(ids) == len(set(ids)), "case descriptions are unique within a file"
 
@@ -169,7 +167,7 @@ def test_input_patterns_and_loading_validation_patterns_satisfy_the_pattern_sche
 
 
 def _generator():
-    spec = importlib.util.spec_from_file_location("respira_vectors_generate", VECTORS / "generate.py")
+    spec = importlib.util.spec_from_file_location("respira_vectors_generate", GENERATOR)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
@@ -189,18 +187,27 @@ def test_the_vectors_are_what_the_generator_writes_now(tmp_path: Path):
 QUIET = {"layers": [{"name": "quiet", "cycle": {"kind": "linear"}}]}
 
 
-@pytest.mark.parametrize(("steps", "complaint"), [
-    ([{"update": -1}], "unexpected CommandError"),
-    ([{"command": "set_rate", "rate": 200, "error": "rate: 200 is too fast"}],
-     "expected 'rate: 200 is too fast'"),
-    ([{"command": "set_rate", "rate": 20, "error": "rate: 20 is outside [1, 120] breaths/min"}],
-     "nothing was raised"),
-    ([{"update": 4 - 1e-10}, {"sample": "at the edge of the snap before 4 s"}], "would hang on rounding"),
-])
+@pytest.mark.parametrize(
+    ("steps", "complaint"),
+    [
+        ([{"update": -1}], "unexpected CommandError"),
+        (
+            [{"command": "set_rate", "rate": 200, "error": "rate: 200 is too fast"}],
+            "expected 'rate: 200 is too fast'",
+        ),
+        (
+            [{"command": "set_rate", "rate": 20, "error": "rate: 20 is outside [1, 120] breaths/min"}],
+            "nothing was raised",
+        ),
+        ([{"update": 4 - 1e-10}, {"sample": "at the edge of the snap before 4 s"}], "would hang on rounding"),
+    ],
+)
 def test_the_generator_refuses_to_write_when_a_scenario_misbehaves(tmp_path: Path, steps, complaint, capsys):
     generate = _generator()
-    generate.FILES["bad/scenario.json"] = ("a bad scenario", [
-        {"description": "misbehaves", "input": {"pattern": QUIET}, "steps": steps}])
+    generate.FILES["bad/scenario.json"] = (
+        "a bad scenario",
+        [{"description": "misbehaves", "input": {"pattern": QUIET}, "steps": steps}],
+    )
     with pytest.raises(generate.ScenarioError, match="1 of"):
         generate.build()
     assert generate.main(["--out", str(tmp_path)]) == 1
@@ -218,8 +225,10 @@ def _scenario(path: str, description_part: str) -> tuple[dict, float]:
     raise LookupError(description_part)
 
 
-@pytest.mark.parametrize("corrupt", ["volume", "weight", "time", "event type", "event time", "label",
-                                     "missing event", "missing sample"])
+@pytest.mark.parametrize(
+    "corrupt",
+    ["volume", "weight", "time", "event type", "event time", "label", "missing event", "missing sample"],
+)
 def test_the_comparison_catches_a_corrupted_expectation(corrupt: str):
     case, tol = _scenario("events/order.json", "one instant with everything")
     got = replay(case)

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Random scenarios with the Python engine's results, for the TypeScript runtime to replay.
 
-    python python/tests/differential/make_scenarios.py out/differential/scenarios.json
-    python python/tests/differential/make_scenarios.py OUT.json --count 1000 --seed 1
+    python tools/differential/make_scenarios.py out/differential/scenarios.json
+    python tools/differential/make_scenarios.py OUT.json --count 1000 --seed 1
 
 Writes ``{"generator", "seed", "count", "tolerance", "coverage", "cases", "validation"}``:
 
@@ -35,13 +35,13 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-ROOT = HERE.parents[2]
+ROOT = HERE.parents[1]
 SRC = ROOT / "python" / "src"
 if str(SRC) not in sys.path:
     sys.path.insert(0, str(SRC))
 
-from respira import Breather, PatternError, RespiraError, gestures, load_pattern  # noqa: E402
-from respira.script import perform  # noqa: E402
+from respira import PatternError, RespiraError, gestures, load_pattern  # noqa: E402
+from respira.script import Player  # noqa: E402
 
 TOLERANCE = 1e-9
 GESTURES = ("sigh", "yawn", "laugh", "startle")
@@ -202,10 +202,43 @@ def preset(d: Draw) -> dict:
 
 # ----- broken values ----------------------------------------------------------------------
 
-ODD_NUMBERS = (-1, -0.0, 0, 0.01, 0.0005, 1e21, 1e-7, 123456789012345680000.0, 5e-324, 1e300, -3.75,
-               1.0000000000000002, 0.1 + 0.2, 121, 1000001, 0.5, 61, 31, 0.05)
-ODD_VALUES = ("fast", "", "\"quoted\"", "é\n\t", "🫁", True, False, None, [], [1, 2], [[1]],
-              [1, 2, 3, 4, 5, 6, 7], {}, {"a": 1})
+ODD_NUMBERS = (
+    -1,
+    -0.0,
+    0,
+    0.01,
+    0.0005,
+    1e21,
+    1e-7,
+    123456789012345680000.0,
+    5e-324,
+    1e300,
+    -3.75,
+    1.0000000000000002,
+    0.1 + 0.2,
+    121,
+    1000001,
+    0.5,
+    61,
+    31,
+    0.05,
+)
+ODD_VALUES = (
+    "fast",
+    "",
+    '"quoted"',
+    "é\n\t",
+    "🫁",
+    True,
+    False,
+    None,
+    [],
+    [1, 2],
+    [[1]],
+    [1, 2, 3, 4, 5, 6, 7],
+    {},
+    {"a": 1},
+)
 
 
 def bad_value(d: Draw):
@@ -247,7 +280,8 @@ def mutate(d: Draw, raw: dict) -> dict:
             d.mark("mutate:delete")
         elif r < 0.8 and isinstance(box, dict):
             box[d.pick(("extra", "Rate", "kind2", "_0", "gesture", "repeat", "domain", "rate", "depth"))] = (
-                bad_value(d) if d.p(0.5) else d.pick(("infinite", "absolute", 15, [0.1, 0.2], "sigh")))
+                bad_value(d) if d.p(0.5) else d.pick(("infinite", "absolute", 15, [0.1, 0.2], "sigh"))
+            )
             d.mark("mutate:add")
         elif r < 0.9 and isinstance(box, list) and len(box) > 1:
             i, j = sorted(int(x) for x in d.rng.choice(len(box), 2, replace=False))
@@ -350,10 +384,9 @@ def scenario(d: Draw, index: int, lib) -> dict:
     if d.p(0.3):
         inp["balance"] = d.real(0.0, 1.0)
     inp = roundtrip(inp)
-    b = Breather(load_pattern(inp["pattern"], lib), seed=inp.get("seed", 0), balance=inp.get("balance", 0.5))
+    player = Player(inp, lib, layers=True)
+    b = player.breather
     steps: list[dict] = []
-    expect: list[dict] = []
-    carried: list[dict] = []
     end = float(d.rng.uniform(3.0, 24.0))
     pending: list[dict] = []
     n = 0
@@ -365,39 +398,26 @@ def scenario(d: Draw, index: int, lib) -> dict:
             pending.extend([burst] * d.int(60, 70))
         step = roundtrip(pending.pop()) if pending else roundtrip(command(d) if d.p(0.18) else update(d))
         before = b.state()
+        if "command" in step:
+            d.mark(f"command:{step['command']}")
         try:
-            if "update" in step:
-                dts = step["update"] if isinstance(step["update"], list) else [step["update"]]
-                for _ in range(step.get("count", 1)):
-                    for dt in dts:
-                        b.update(dt)
-            else:
-                d.mark(f"command:{step['command']}")
-                carried.extend(e.to_json() for e in b.drain_events())
-                try:
-                    perform(b, step, lib)
-                finally:
-                    carried.extend(e.to_json() for e in b.drain_events())
+            player.step(step)
         except RespiraError as error:
             step["error"] = str(error)
             d.mark("error:" + ("update" if "update" in step else step["command"]))
             if b.state() != before:
                 raise GeneratorError(f"case {index}: the refused {step} changed the state") from error
-        except Exception as error:  # noqa: BLE001 - an engine bug: report it with the scenario
-            raise GeneratorError(f"case {index}: {step} raised {type(error).__name__}: {error}\n"
-                                 f"input: {json.dumps(inp)}") from error
+        except Exception as error:
+            raise GeneratorError(
+                f"case {index}: {step} raised {type(error).__name__}: {error}\ninput: {json.dumps(inp)}"
+            ) from error
         steps.append(step)
         if "update" in step and "error" not in step:
-            label = f"s{len(expect)}"
-            steps.append({"sample": label})
-            events = carried + [e.to_json() for e in b.drain_events()]
-            carried = []
-            expect.append({"label": label, "time": b.time, "volume": b.volume(), "weights": b.weights(),
-                           "events": events, "layers": b.layers})
-    label = f"s{len(expect)}"
-    steps.append({"sample": label})
-    expect.append({"label": label, "time": b.time, "volume": b.volume(), "weights": b.weights(),
-                   "events": carried + [e.to_json() for e in b.drain_events()], "layers": b.layers})
+            steps.append({"sample": f"s{len(player.samples)}"})
+            player.step(steps[-1])
+    steps.append({"sample": f"s{len(player.samples)}"})
+    player.step(steps[-1])
+    expect = player.samples
     return {"description": f"random scenario {index}", "input": inp, "steps": steps, "expect": expect}
 
 
@@ -415,22 +435,41 @@ def validation(d: Draw, index: int, lib) -> dict:
         problems: list[str] = []
     except PatternError as error:
         problems = list(error.problems)
-    except Exception as error:  # noqa: BLE001 - an engine bug
-        raise GeneratorError(f"validation {index}: {type(error).__name__}: {error}\n"
-                             f"pattern: {json.dumps(raw)}") from error
+    except Exception as error:
+        raise GeneratorError(
+            f"validation {index}: {type(error).__name__}: {error}\npattern: {json.dumps(raw)}"
+        ) from error
     d.mark("validation:" + ("valid" if not problems else "invalid"))
     out["problems"] = problems
     return out
 
 
 REQUIRED = (
-    [f"kind:{k}" for k in KINDS] + ["domain:relative", "domain:absolute", "ie_ratio", "irregularity",
-                                    "post_inspiratory_pause", "post_expiratory_pause", "repeat", "preset"]
-    + [f"gesture-ref:{g}" for g in GESTURES] + [f"command:{c}" for c in COMMANDS]
+    [f"kind:{k}" for k in KINDS]
+    + [
+        "domain:relative",
+        "domain:absolute",
+        "ie_ratio",
+        "irregularity",
+        "post_inspiratory_pause",
+        "post_expiratory_pause",
+        "repeat",
+        "preset",
+    ]
+    + [f"gesture-ref:{g}" for g in GESTURES]
+    + [f"command:{c}" for c in COMMANDS]
     + [f"{c}:{t}" for c in COMMANDS if c != "set_balance" for t in (*TRANSITIONS, "default")]
     + [f"error:{c}" for c in COMMANDS]
-    + ["error:update", "bad-transition", "dt:zero", "dt:list", "dt:count", "burst", "validation:valid",
-       "validation:invalid"]
+    + [
+        "error:update",
+        "bad-transition",
+        "dt:zero",
+        "dt:list",
+        "dt:count",
+        "burst",
+        "validation:valid",
+        "validation:invalid",
+    ]
 )
 
 
@@ -442,9 +481,15 @@ def build(count: int, seed: int) -> dict:
     missing = [tag for tag in REQUIRED if d.seen[tag] == 0]
     if missing:
         raise GeneratorError("never drawn: " + ", ".join(missing) + " (raise --count)")
-    return {"generator": "python/tests/differential/make_scenarios.py", "seed": seed, "count": count,
-            "tolerance": TOLERANCE, "coverage": dict(sorted(d.seen.items())), "cases": cases,
-            "validation": checks}
+    return {
+        "generator": "tools/differential/make_scenarios.py",
+        "seed": seed,
+        "count": count,
+        "tolerance": TOLERANCE,
+        "coverage": dict(sorted(d.seen.items())),
+        "cases": cases,
+        "validation": checks,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -459,14 +504,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"make_scenarios.py: nothing written. {error}", file=sys.stderr)
         return 1
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(doc, ensure_ascii=False, allow_nan=False, separators=(",", ":")),
-                        encoding="utf-8")
+    args.out.write_text(
+        json.dumps(doc, ensure_ascii=False, allow_nan=False, separators=(",", ":")), encoding="utf-8"
+    )
     steps = sum(len(c["steps"]) for c in doc["cases"])
     samples = sum(len(c["expect"]) for c in doc["cases"])
     errors = sum(1 for c in doc["cases"] for s in c["steps"] if "error" in s)
     invalid = sum(1 for v in doc["validation"] if v["problems"])
-    print(f"wrote {args.out}: {len(doc['cases'])} scenarios ({steps} steps, {samples} samples, "
-          f"{errors} refused), {len(doc['validation'])} validation cases ({invalid} invalid)")
+    print(
+        f"wrote {args.out}: {len(doc['cases'])} scenarios ({steps} steps, {samples} samples, "
+        f"{errors} refused), {len(doc['validation'])} validation cases ({invalid} invalid)"
+    )
     return 0
 
 

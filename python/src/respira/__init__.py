@@ -1,9 +1,9 @@
 """Respira: real-time expression of affect through respiration in virtual humans.
 
-    import respira
-    breather = respira.Breather(respira.affect("panic"))
-    breather.update(1 / 60)
-    breather.weights()  # {"breathChest": …, "breathBelly": …}
+import respira
+breather = respira.Breather(respira.affect("panic"))
+breather.update(1 / 60)
+breather.weights()  # {"breathChest": …, "breathBelly": …}
 """
 
 from .batch import BreatherBatch
@@ -17,8 +17,27 @@ from .pattern import INFINITE, Layer, Pattern, load_layer, load_pattern
 __version__ = "0.1.0"
 
 __all__ = [
-    "AT_CYCLE_END", "IMMEDIATE", "INFINITE", "TARGETS", "TRANSITIONS", "Affect", "Breather",
-    "BreatherBatch", "CommandError", "Cycle", "Event", "Layer", "Pattern", "PatternError",
-    "RespiraError", "UnknownNameError", "affect", "affects", "gestures", "load_layer",
-    "load_pattern", "neutral", "state",
+    "AT_CYCLE_END",
+    "IMMEDIATE",
+    "INFINITE",
+    "TARGETS",
+    "TRANSITIONS",
+    "Affect",
+    "Breather",
+    "BreatherBatch",
+    "CommandError",
+    "Cycle",
+    "Event",
+    "Layer",
+    "Pattern",
+    "PatternError",
+    "RespiraError",
+    "UnknownNameError",
+    "affect",
+    "affects",
+    "gestures",
+    "load_layer",
+    "load_pattern",
+    "neutral",
+    "state",
 ]

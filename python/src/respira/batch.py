@@ -65,29 +65,36 @@ def _check_transition(transition: object) -> None:
 
 
 def _scalar(name: str, value: object, lo: float, hi: float, unit: str = "") -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)) \
-            or not math.isfinite(value):
+    if (
+        isinstance(value, (bool, np.bool_))
+        or not isinstance(value, (int, float, np.integer, np.floating))
+        or not math.isfinite(value)
+    ):
         raise CommandError(f"{name}: {show(value)} is not a finite number")
     if not lo <= value <= hi:
-        raise CommandError(f"{name}: {show(float(value))} is outside [{show(lo)}, {show(hi)}]"
-                           + (f" {unit}" if unit else ""))
+        raise CommandError(
+            f"{name}: {show(float(value))} is outside [{show(lo)}, {show(hi)}]" + (f" {unit}" if unit else "")
+        )
     return float(value)
 
 
-def _floats(name: str, value: object, n: int, lo: float, hi: float, unit: str = "",
-            hi_open: bool = False) -> np.ndarray:
+def _floats(
+    name: str, value: object, n: int, lo: float, hi: float, unit: str = "", hi_open: bool = False
+) -> np.ndarray:
     """``value`` (a number, or an array of ``n`` numbers) as a float64 array of ``n``, checked
     to be finite and in [lo, hi] (or [lo, hi) with ``hi_open``). Errors name the first bad one."""
     arr = np.asarray(value)
-    if arr.dtype == np.bool_ or not (np.issubdtype(arr.dtype, np.integer)
-                                     or np.issubdtype(arr.dtype, np.floating)):
+    if arr.dtype == np.bool_ or not (
+        np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating)
+    ):
         what = show(value) if arr.ndim == 0 else f"an array of {arr.dtype}"
         raise CommandError(f"{name}: {what} is not a number or an array of {n} numbers")
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     elif arr.shape != (n,):
-        raise CommandError(f"{name}: an array of shape {tuple(arr.shape)} is not a number or "
-                           f"an array of shape ({n},)")
+        raise CommandError(
+            f"{name}: an array of shape {tuple(arr.shape)} is not a number or an array of shape ({n},)"
+        )
     else:
         arr = arr.astype(np.float64)  # a copy: the caller's array is never kept
     scalar = np.ndim(value) == 0
@@ -104,8 +111,9 @@ def _floats(name: str, value: object, n: int, lo: float, hi: float, unit: str = 
     if bad.size:
         i = int(bad[0])
         interval = f"[{show(lo)}, {show(hi)}" + (")" if hi_open else "]")
-        raise CommandError(f"{where(i)}: {show(float(arr[i]))} is outside {interval}"
-                           + (f" {unit}" if unit else ""))
+        raise CommandError(
+            f"{where(i)}: {show(float(arr[i]))} is outside {interval}" + (f" {unit}" if unit else "")
+        )
     return arr
 
 
@@ -121,8 +129,9 @@ def _seeds(value: object, n: int) -> np.ndarray:
         what = show(value) if arr.ndim == 0 else f"an array of {arr.dtype}"
         raise CommandError(f"seeds: {what} is not {bounds} or an array of {n} of them")
     if arr.shape != (n,):
-        raise CommandError(f"seeds: an array of shape {tuple(arr.shape)} is not an integer or "
-                           f"an array of shape ({n},)")
+        raise CommandError(
+            f"seeds: an array of shape {tuple(arr.shape)} is not an integer or an array of shape ({n},)"
+        )
     bad = np.flatnonzero((arr < 0) | (arr > 0xFFFFFFFF))
     if bad.size:
         i = int(bad[0])
@@ -134,20 +143,30 @@ def _check_pattern(pattern: object) -> None:
     if not isinstance(pattern, Pattern):
         raise CommandError(f"pattern: expected a Pattern, not {type(pattern).__name__}")
     if len(pattern.layers) != 1:
-        raise PatternError([f"layers: BreatherBatch plays one looping layer; {show(pattern.name)} "
-                            f"has {len(pattern.layers)} layers (use Breather for layer stacks)"])
+        raise PatternError(
+            [
+                f"layers: BreatherBatch plays one looping layer; {show(pattern.name)} "
+                f"has {len(pattern.layers)} layers (use Breather for layer stacks)"
+            ]
+        )
     layer = pattern.layers[0]
     cycle = layer.cycle
     problems = []
     if cycle.kind not in KINDS:
-        problems.append(f"layers[0].cycle.kind: {show(cycle.kind)} is not one of " + ", ".join(KINDS)
-                        + " (BreatherBatch plays breathing cycles; use Breather for holds)")
+        problems.append(
+            f"layers[0].cycle.kind: {show(cycle.kind)} is not one of "
+            + ", ".join(KINDS)
+            + " (BreatherBatch plays breathing cycles; use Breather for holds)"
+        )
     elif not cycle.relative:
-        problems.append(f"layers[0].cycle.domain: {show(cycle.domain)} is not \"relative\" "
-                        "(a BreatherBatch sets each breather's period from its rate)")
+        problems.append(
+            f'layers[0].cycle.domain: {show(cycle.domain)} is not "relative" '
+            "(a BreatherBatch sets each breather's period from its rate)"
+        )
     if layer.repeat != INFINITE:
-        problems.append(f"layers[0].repeat: {show(layer.repeat)} is not \"infinite\" "
-                        "(a BreatherBatch layer loops forever)")
+        problems.append(
+            f'layers[0].repeat: {show(layer.repeat)} is not "infinite" (a BreatherBatch layer loops forever)'
+        )
     if problems:
         raise PatternError(problems)
 
@@ -175,8 +194,17 @@ class BreatherBatch:
     breathers or on those selected by ``where`` (a boolean mask of shape (n,) or indices).
     """
 
-    def __init__(self, pattern: Pattern, n: int, *, rates: object = None, depths: object = None,
-                 seeds: object = None, phases: object = None, balance: object = BALANCE) -> None:
+    def __init__(
+        self,
+        pattern: Pattern,
+        n: int,
+        *,
+        rates: object = None,
+        depths: object = None,
+        seeds: object = None,
+        phases: object = None,
+        balance: object = BALANCE,
+    ) -> None:
         _check_pattern(pattern)
         if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 1:
             what = show(n) if isinstance(n, (int, float)) else type(n).__name__
@@ -184,8 +212,7 @@ class BreatherBatch:
         n = int(n)
         layer = pattern.layers[0]
         cycle = layer.cycle
-        rate = _floats("rates", layer.rate if rates is None else rates, n, *RATE_RANGE,
-                       unit="breaths/min")
+        rate = _floats("rates", layer.rate if rates is None else rates, n, *RATE_RANGE, unit="breaths/min")
         lo, hi = self._check_depths(layer.depth if depths is None else depths, n, depths is None)
         seed = _seeds(0 if seeds is None else seeds, n)
         phase = _floats("phases", 0.0 if phases is None else phases, n, 0.0, 1.0, hi_open=True)
@@ -211,7 +238,11 @@ class BreatherBatch:
         if slopes.size:  # the PCHIP Hermite cubic of each interval as c0 + c1·a + c2·a² + c3·a³
             y0, y1, hd0, hd1 = self._y0, self._y1, self._h * slopes[:-1], self._h * slopes[1:]
             self._cubic: tuple[np.ndarray, ...] | None = (
-                y0, hd0, -3.0 * y0 - 2.0 * hd0 + 3.0 * y1 - hd1, 2.0 * y0 + hd0 - 2.0 * y1 + hd1)
+                y0,
+                hd0,
+                -3.0 * y0 - 2.0 * hd0 + 3.0 * y1 - hd1,
+                2.0 * y0 + hd0 - 2.0 * y1 + hd1,
+            )
         else:
             self._cubic = None
         self._last_segment = len(cycle.taus) - 2
@@ -286,10 +317,15 @@ class BreatherBatch:
     def update(self, dt: float) -> None:
         """Advance every breather by ``dt`` ≥ 0 seconds, starting each one's next runs exactly at
         its cycle ends (several within one ``dt`` if it is long)."""
-        if isinstance(dt, (bool, np.bool_)) or not isinstance(dt, (int, float, np.integer, np.floating)) \
-                or not 0.0 <= dt < math.inf:
-            raise CommandError(f"dt: {show(dt) if isinstance(dt, (int, float)) else type(dt).__name__}"
-                               " is not a finite number of seconds ≥ 0")
+        if (
+            isinstance(dt, (bool, np.bool_))
+            or not isinstance(dt, (int, float, np.integer, np.floating))
+            or not 0.0 <= dt < math.inf
+        ):
+            raise CommandError(
+                f"dt: {show(dt) if isinstance(dt, (int, float)) else type(dt).__name__}"
+                " is not a finite number of seconds ≥ 0"
+            )
         t = self.time + float(dt)
         idx = np.flatnonzero(self._end <= t)
         while idx.size:
@@ -365,18 +401,30 @@ class BreatherBatch:
         x = t - start
         p1 = self._pause_in
         xp = T * self._peak
-        x2 = np.where(x < xp, x * new / T,
-                      np.where(x < xp + p1, new * self._peak + (x - xp),
-                               np.where(x < T + p1, (x - p1) * new / T + p1,
-                                        new + p1 + (x - T - p1))))
+        x2 = np.where(
+            x < xp,
+            x * new / T,
+            np.where(
+                x < xp + p1,
+                new * self._peak + (x - xp),
+                np.where(x < T + p1, (x - p1) * new / T + p1, new + p1 + (x - T - p1)),
+            ),
+        )
         start = t - x2
         self._start[sel] = start
         self._period[sel] = new
         self._end[sel] = start + new + p1 + self._pause_ex
         self._rate[sel] = rate
 
-    def set_depth(self, low: object, high: object, transition: str = AT_CYCLE_END,
-                  ramp: float = DEPTH_RAMP, *, where: object = None) -> None:
+    def set_depth(
+        self,
+        low: object,
+        high: object,
+        transition: str = AT_CYCLE_END,
+        ramp: float = DEPTH_RAMP,
+        *,
+        where: object = None,
+    ) -> None:
         """Set the depth (lo, hi), 0 ≤ lo < hi ≤ 1, of every breather or of those ``where``
         selects (one number each, or one per selected breather).
 
@@ -391,8 +439,7 @@ class BreatherBatch:
         if bad.size:
             i = int(bad[0])
             name = "depth" if np.ndim(low) == 0 and np.ndim(high) == 0 else f"depth[{i}]"
-            raise CommandError(f"{name}: [{show(float(lo[i]))}, {show(float(hi[i]))}] must rise "
-                               "(low < high)")
+            raise CommandError(f"{name}: [{show(float(lo[i]))}, {show(float(hi[i]))}] must rise (low < high)")
         ramp = _scalar("ramp", ramp, *RAMP_RANGE, "s")
         _check_transition(transition)
         if transition == AT_CYCLE_END:
@@ -433,8 +480,7 @@ class BreatherBatch:
                 raise CommandError(f"where: a mask of shape {tuple(arr.shape)} is not of shape ({self.n},)")
             return np.flatnonzero(arr)
         if not np.issubdtype(arr.dtype, np.integer) or arr.ndim > 1:
-            raise CommandError(f"where: expected a boolean mask of shape ({self.n},) or an array "
-                               "of indices")
+            raise CommandError(f"where: expected a boolean mask of shape ({self.n},) or an array of indices")
         arr = arr.reshape(-1).astype(np.intp)
         bad = np.flatnonzero((arr < 0) | (arr >= self.n))
         if bad.size:
@@ -542,18 +588,22 @@ class BreatherBatch:
     @staticmethod
     def _check_depths(value: object, n: int, default: bool) -> tuple[np.ndarray, np.ndarray]:
         arr = np.asarray(value)
-        if arr.dtype == np.bool_ or not (np.issubdtype(arr.dtype, np.integer)
-                                         or np.issubdtype(arr.dtype, np.floating)):
-            raise CommandError(f"depths: expected a pair (lo, hi) or an array of shape ({n}, 2), "
-                               f"not {show(value) if arr.ndim == 0 else 'an array of ' + str(arr.dtype)}")
+        if arr.dtype == np.bool_ or not (
+            np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating)
+        ):
+            raise CommandError(
+                f"depths: expected a pair (lo, hi) or an array of shape ({n}, 2), "
+                f"not {show(value) if arr.ndim == 0 else 'an array of ' + str(arr.dtype)}"
+            )
         if arr.shape == (2,):
             pair = True
             arr = np.broadcast_to(arr, (n, 2))
         elif arr.shape == (n, 2):
             pair = False
         else:
-            raise CommandError(f"depths: an array of shape {tuple(arr.shape)} is not a pair (lo, hi) "
-                               f"or of shape ({n}, 2)")
+            raise CommandError(
+                f"depths: an array of shape {tuple(arr.shape)} is not a pair (lo, hi) or of shape ({n}, 2)"
+            )
         arr = arr.astype(np.float64)
         lo, hi = arr[:, 0].copy(), arr[:, 1].copy()
 
@@ -574,7 +624,7 @@ class BreatherBatch:
             bad = np.flatnonzero(~(lo < hi))
             if bad.size:
                 i = int(bad[0])
-                raise CommandError(f"{where(i)}: [{show(float(lo[i]))}, {show(float(hi[i]))}] must "
-                                   "rise (low < high)")
+                raise CommandError(
+                    f"{where(i)}: [{show(float(lo[i]))}, {show(float(hi[i]))}] must rise (low < high)"
+                )
         return lo, hi
-

@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections import deque
 from collections.abc import Mapping
 
 from . import events as ev
 from .cycle import Cycle
 from .entry import Entry
 from .errors import CommandError, UnknownNameError, as_double, show
-from .events import Event
+from .events import Event, EventQueue
 from .pattern import Layer, Pattern
 from .ramp import Ramp
 from .validate import RATE_RANGE
@@ -49,8 +48,9 @@ def _check_number(name: str, value: object, lo: float, hi: float, unit: str = ""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(as_double(value)):
         raise CommandError(f"{name}: {show(value)} is not a finite number")
     if not lo <= value <= hi:
-        raise CommandError(f"{name}: {show(value)} is outside [{show(lo)}, {show(hi)}]"
-                           + (f" {unit}" if unit else ""))
+        raise CommandError(
+            f"{name}: {show(value)} is outside [{show(lo)}, {show(hi)}]" + (f" {unit}" if unit else "")
+        )
     return float(value)
 
 
@@ -63,8 +63,14 @@ class Breather:
     gestures: the named gestures :meth:`gesture` may play (default: spec/affects.json's).
     """
 
-    def __init__(self, pattern: Pattern, *, seed: int = 0, balance: float = BALANCE,
-                 gestures: Mapping[str, tuple[Layer, ...]] | None = None) -> None:
+    def __init__(
+        self,
+        pattern: Pattern,
+        *,
+        seed: int = 0,
+        balance: float = BALANCE,
+        gestures: Mapping[str, tuple[Layer, ...]] | None = None,
+    ) -> None:
         if not isinstance(pattern, Pattern):
             raise CommandError("pattern: expected a Pattern (from respira.affect or respira.load_pattern)")
         if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or not 0 <= seed <= 0xFFFFFFFF:
@@ -76,7 +82,7 @@ class Breather:
         self._gestures = gestures
         self._stack: list[Entry] = []
         self._queue: list[tuple[str, object]] = []
-        self._events: deque[Event] = deque(maxlen=MAX_EVENTS)
+        self._events = EventQueue(MAX_EVENTS)
         self._serial = 0
         self._base_balance = pattern.balance if pattern.balance is not None else balance
         self._next = 0.0
@@ -108,9 +114,7 @@ class Breather:
     def drain_events(self) -> list[Event]:
         """Events since the last call, in time order; at one instant in processing order
         (spec/MODEL.md §5: peak, cycle_end, natural pop, queued commands, inspiration_onset)."""
-        out = list(self._events)
-        self._events.clear()
-        return out
+        return self._events.drain()
 
     @property
     def layers(self) -> list[str]:
@@ -123,8 +127,10 @@ class Breather:
             "time": self._time,
             "volume": self.volume(),
             "balance": self.balance(),
-            "layers": [{"name": e.name, "completed": e.done, "rate": e.rate,
-                        "depth": list(e.depth(self._time))} for e in reversed(self._stack)],
+            "layers": [
+                {"name": e.name, "completed": e.completed, "rate": e.rate, "depth": list(e.depth(self._time))}
+                for e in reversed(self._stack)
+            ],
             "queued": [kind for kind, _ in self._queue],
         }
 
@@ -159,9 +165,9 @@ class Breather:
     def _boundary(self, tb: float) -> None:
         top = self._stack[-1]
         volume = top.volume(tb)
-        top.done += 1
+        top.completed += 1
         self._emit(tb, ev.CYCLE_END, top)
-        if top.done >= top.layer.repeat:
+        if top.completed >= top.layer.repeat:
             self._stack.pop()
             self._emit(tb, ev.LAYER_POPPED, top)
         queue, self._queue = self._queue, []
@@ -170,8 +176,7 @@ class Breather:
         self._start(tb, volume)
 
     # ----- commands -----------------------------------------------------------------------
-    def push(self, layers: Layer | tuple[Layer, ...] | list[Layer],
-             transition: str = AT_CYCLE_END) -> None:
+    def push(self, layers: Layer | tuple[Layer, ...] | list[Layer], transition: str = AT_CYCLE_END) -> None:
         """Push a layer (or a sequence, first plays first) on top of the stack."""
         _check_transition(transition)
         seq = (layers,) if isinstance(layers, Layer) else tuple(layers)
@@ -237,8 +242,9 @@ class Breather:
             self._next = run.next_time
         entry.rate = rate
 
-    def set_depth(self, low: float, high: float, transition: str = AT_CYCLE_END,
-                  ramp: float = DEPTH_RAMP) -> None:
+    def set_depth(
+        self, low: float, high: float, transition: str = AT_CYCLE_END, ramp: float = DEPTH_RAMP
+    ) -> None:
         """Set the depth range of the topmost layer that has one; ``immediate`` glides there
         over ``ramp`` seconds, ``at_cycle_end`` applies it from the next cycle."""
         low = _check_number("depth[0]", low, 0.0, 1.0)
@@ -324,4 +330,4 @@ class Breather:
             self._balance.to(target, t, ramp)
 
     def _emit(self, t: float, kind: str, entry: Entry) -> None:
-        self._events.append(Event(t, kind, entry.name, entry.done))
+        self._events.push(t, kind, entry.name, entry.completed)

@@ -46,16 +46,34 @@ class Cycle:
 
     # ----- construction -------------------------------------------------------------------
     @staticmethod
-    def periodic(kind: str, ie_ratio: float = 1.0, post_inspiratory_pause: float = 0.0,
-                 post_expiratory_pause: float = 0.0) -> Cycle:
+    def periodic(
+        kind: str,
+        ie_ratio: float = 1.0,
+        post_inspiratory_pause: float = 0.0,
+        post_expiratory_pause: float = 0.0,
+    ) -> Cycle:
         """A ``linear`` or ``sine`` cycle: low → high → low, peak at I/(I+E)."""
         f = ie_ratio / (1.0 + ie_ratio)
-        return Cycle._make(kind, "relative", None, (0.0, f, 1.0), (0.0, 1.0, 0.0), QUIET_DEPTH,
-                           post_inspiratory_pause, post_expiratory_pause)
+        return Cycle._make(
+            kind,
+            "relative",
+            None,
+            (0.0, f, 1.0),
+            (0.0, 1.0, 0.0),
+            QUIET_DEPTH,
+            post_inspiratory_pause,
+            post_expiratory_pause,
+        )
 
     @staticmethod
-    def keyframes(kind: str, domain: str, times: tuple[float, ...], volumes: tuple[float, ...],
-                  post_inspiratory_pause: float = 0.0, post_expiratory_pause: float = 0.0) -> Cycle:
+    def keyframes(
+        kind: str,
+        domain: str,
+        times: tuple[float, ...],
+        volumes: tuple[float, ...],
+        post_inspiratory_pause: float = 0.0,
+        post_expiratory_pause: float = 0.0,
+    ) -> Cycle:
         """A ``keyframe`` (piecewise linear) or ``spline`` (PCHIP) cycle through the knots."""
         times = tuple(float(t) for t in times)
         volumes = tuple(float(v) for v in volumes)
@@ -64,8 +82,9 @@ class Cycle:
         lo, hi = min(volumes), max(volumes)
         span = hi - lo
         shape = tuple((v - lo) / span if span > 0 else 0.0 for v in volumes)
-        return Cycle._make(kind, domain, length, taus, shape, (lo, hi),
-                           post_inspiratory_pause, post_expiratory_pause)
+        return Cycle._make(
+            kind, domain, length, taus, shape, (lo, hi), post_inspiratory_pause, post_expiratory_pause
+        )
 
     @staticmethod
     def hold(duration: float) -> Cycle:
@@ -77,8 +96,18 @@ class Cycle:
         slopes = tuple(pchip_slopes(taus, shape)) if kind == "spline" else ()
         peak = max(shape)
         peak_index = shape.index(peak)
-        return Cycle(kind, domain, length, tuple(taus), tuple(shape), natural_depth,
-                     pause_in, pause_ex, slopes, peak_index)
+        return Cycle(
+            kind,
+            domain,
+            length,
+            tuple(taus),
+            tuple(shape),
+            natural_depth,
+            pause_in,
+            pause_ex,
+            slopes,
+            peak_index,
+        )
 
     # ----- evaluation ---------------------------------------------------------------------
     @property

@@ -11,14 +11,24 @@ from .run import Run
 class Entry:
     """Counters, the rate and depth in force, pending changes and the current run."""
 
-    __slots__ = ("layer", "serial", "runs", "done", "rate", "low", "high", "pending_rate",
-                 "pending_depth", "run")
+    __slots__ = (
+        "layer",
+        "serial",
+        "runs",
+        "completed",
+        "rate",
+        "low",
+        "high",
+        "pending_rate",
+        "pending_depth",
+        "run",
+    )
 
     def __init__(self, layer: Layer, serial: int, t: float) -> None:
         self.layer = layer
         self.serial = serial
         self.runs = 0  # runs started (a resumed, interrupted cycle starts a new run)
-        self.done = 0  # repetitions completed
+        self.completed = 0  # repetitions completed
         self.rate = layer.rate
         self.low = Ramp(layer.depth[0], t)
         self.high = Ramp(layer.depth[1], t)

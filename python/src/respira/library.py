@@ -14,8 +14,26 @@ from pathlib import Path
 from .errors import PatternError, UnknownNameError, show
 from .pattern import Layer, Pattern, load_layer, load_pattern
 
-STATES = ("excitement", "relaxation", "focus", "pain", "relief", "boredom", "anger", "fear",
-          "panic", "disgust", "surprise", "startle", "sadness", "joy")
+STATES = (
+    "excitement",
+    "relaxation",
+    "focus",
+    "pain",
+    "relief",
+    "boredom",
+    "anger",
+    "fear",
+    "panic",
+    "disgust",
+    "surprise",
+    "startle",
+    "sadness",
+    "joy",
+)
+
+#: The study's two conditions (spec/MODEL.md §11): ``control`` plays the neutral pattern,
+#: ``expressive`` the state's own. Video files are named ``<state>_<condition>.mp4``.
+CONDITIONS = ("control", "expressive")
 
 
 def spec_dir() -> Path:
@@ -71,7 +89,7 @@ def _library() -> tuple[dict[str, tuple[Layer, ...]], Pattern, dict[str, Affect]
         if not gesture["layers"]:
             problems.append(f"gestures.{name}.layers: a gesture needs at least one layer")
         if any(layer.repeat == float("inf") for layer in layers):
-            problems.append(f"gestures.{name}: a gesture must end (no layer may repeat \"infinite\")")
+            problems.append(f'gestures.{name}: a gesture must end (no layer may repeat "infinite")')
         gestures[name] = tuple(layers)
         if len(problems) > before:
             broken.add(name)
@@ -84,8 +102,13 @@ def _library() -> tuple[dict[str, tuple[Layer, ...]], Pattern, dict[str, Affect]
     for name in STATES:
         raw = doc["states"][name]
         stim = study["states"][name]
-        uses = [layer.get("gesture") for key in ("pattern", "event") if key in raw
-                for layer in raw[key].get("layers", []) if isinstance(layer, dict)]
+        uses = [
+            layer.get("gesture")
+            for key in ("pattern", "event")
+            if key in raw
+            for layer in raw[key].get("layers", [])
+            if isinstance(layer, dict)
+        ]
         if broken.intersection(uses):
             continue
         try:
@@ -97,8 +120,9 @@ def _library() -> tuple[dict[str, tuple[Layer, ...]], Pattern, dict[str, Affect]
         if (event is None) != ("event_time" not in stim):
             problems.append(f"study.states.{name}: an event needs an event_time, and only then")
         face = Face(**stim["face"])
-        affects[name] = Affect(name, raw["paper"], pattern, event, float(stim["duration"]),
-                               stim.get("event_time"), face)
+        affects[name] = Affect(
+            name, raw["paper"], pattern, event, float(stim["duration"]), stim.get("event_time"), face
+        )
     if problems:
         raise PatternError(problems)
     assert neutral is not None

@@ -54,8 +54,11 @@ class Layer:
             flat = max(self.cycle.shape) == 0.0  # e.g. flat keyframes: their depth is (v, v)
             if lo is not None and hi is not None and not (lo < hi or (flat and lo == hi)):
                 c.add("depth", f"{show(list(depth))} must rise (low < high)")
-        if self.repeat != INFINITE and (isinstance(self.repeat, bool) or not isinstance(self.repeat, int)
-                                        or not 1 <= self.repeat <= REPEAT_MAX):
+        if self.repeat != INFINITE and (
+            isinstance(self.repeat, bool)
+            or not isinstance(self.repeat, int)
+            or not 1 <= self.repeat <= REPEAT_MAX
+        ):
             c.add("repeat", f"{show(self.repeat)} is not a whole number in [1, {REPEAT_MAX}] or math.inf")
         if self.balance is not None:
             c.value(self.balance, "balance", 0.0, 1.0)
@@ -81,11 +84,15 @@ class Pattern:
         else:
             for i, layer in enumerate(layers[:-1]):
                 if layer.repeat == INFINITE:
-                    c.add(f"layers[{i}].repeat", f"infinite hides the layers after it (layers[{i + 1}] "
-                          "would never play)")
+                    c.add(
+                        f"layers[{i}].repeat",
+                        f"infinite hides the layers after it (layers[{i + 1}] would never play)",
+                    )
             if layers[-1].repeat != INFINITE:
-                c.add(f"layers[{len(layers) - 1}].repeat",
-                      f"{show(layers[-1].repeat)} ends the pattern: the last layer must repeat forever")
+                c.add(
+                    f"layers[{len(layers) - 1}].repeat",
+                    f"{show(layers[-1].repeat)} ends the pattern: the last layer must repeat forever",
+                )
         if self.balance is not None:
             c.value(self.balance, "balance", 0.0, 1.0)
         if c.problems:
@@ -104,9 +111,14 @@ def build_cycle(raw: dict) -> Cycle:
     if kind in ("linear", "sine"):
         return Cycle.periodic(kind, float(raw.get("ie_ratio", 1.0)), pause_in, pause_ex)
     frames = raw["keyframes"]
-    return Cycle.keyframes(kind, raw.get("domain", "relative"),
-                           tuple(float(f["time"]) for f in frames),
-                           tuple(float(f["volume"]) for f in frames), pause_in, pause_ex)
+    return Cycle.keyframes(
+        kind,
+        raw.get("domain", "relative"),
+        tuple(float(f["time"]) for f in frames),
+        tuple(float(f["volume"]) for f in frames),
+        pause_in,
+        pause_ex,
+    )
 
 
 def build_layer(raw: dict, default_name: str, default_repeat: float) -> Layer:

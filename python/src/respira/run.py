@@ -15,8 +15,20 @@ class Run:
     the previous motion left; it decays linearly to 0 by τa = max(τ_1, τp): over the whole
     inspiration, or the first knot interval of a cycle that starts at its maximum."""
 
-    __slots__ = ("cycle", "start", "period", "pause_in", "pause_ex", "peak_time", "end",
-                 "amp", "anchor", "held", "peak_pending", "anchor_tau")
+    __slots__ = (
+        "cycle",
+        "start",
+        "period",
+        "pause_in",
+        "pause_ex",
+        "peak_time",
+        "end",
+        "amp",
+        "anchor",
+        "held",
+        "peak_pending",
+        "anchor_tau",
+    )
 
     def __init__(self, cycle: Cycle, start: float, period: float, amp: float) -> None:
         self.cycle = cycle

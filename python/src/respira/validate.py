@@ -45,13 +45,15 @@ class Checker:
     def add(self, path: str, message: str) -> None:
         self.problems.append(f"{path}: {message}")
 
-    def number(self, obj: dict, key: str, path: str, lo: float, hi: float, unit: str = "",
-               lo_open: bool = False) -> float | None:
+    def number(
+        self, obj: dict, key: str, path: str, lo: float, hi: float, unit: str = "", lo_open: bool = False
+    ) -> float | None:
         """The finite number at ``obj[key]`` within [lo, hi] (or (lo, hi]), else a problem."""
         return self.value(obj[key], join(path, key), lo, hi, unit, lo_open)
 
-    def value(self, value: object, where: str, lo: float, hi: float, unit: str = "",
-              lo_open: bool = False) -> float | None:
+    def value(
+        self, value: object, where: str, lo: float, hi: float, unit: str = "", lo_open: bool = False
+    ) -> float | None:
         """``value`` as a finite number within [lo, hi] (or (lo, hi]), else a problem."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.add(where, f"{show(value)} is not a number")
@@ -99,13 +101,13 @@ def check_pattern(raw: object, gestures: Collection[str], path: str = "") -> lis
         return c.problems
     for i, layer in enumerate(layers):
         last = i == len(layers) - 1
-        check_layer(layer, gestures, f"{prefix}layers[{i}]", c,
-                    place="last" if last else f"layers[{i + 1}]")
+        check_layer(layer, gestures, f"{prefix}layers[{i}]", c, place="last" if last else f"layers[{i + 1}]")
     return c.problems
 
 
-def check_layer(raw: object, gestures: Collection[str], path: str, c: Checker | None = None,
-                place: str | None = None) -> list[str]:
+def check_layer(
+    raw: object, gestures: Collection[str], path: str, c: Checker | None = None, place: str | None = None
+) -> list[str]:
     """Problems of one raw layer (or ``{"gesture": name}`` reference).
 
     ``place``: ``None`` for a layer on its own; in a pattern, ``"last"`` for its last layer (which
@@ -148,9 +150,9 @@ def check_layer(raw: object, gestures: Collection[str], path: str, c: Checker | 
         if problem:
             c.add(f"{path}.repeat", problem)
         elif place == "last" and rep != "infinite":
-            c.add(f"{path}.repeat", f"{show(rep)} ends the pattern: the last layer must repeat \"infinite\"")
+            c.add(f"{path}.repeat", f'{show(rep)} ends the pattern: the last layer must repeat "infinite"')
         elif place not in (None, "last") and rep == "infinite":
-            c.add(f"{path}.repeat", f"\"infinite\" hides the layers after it ({place} would never play)")
+            c.add(f"{path}.repeat", f'"infinite" hides the layers after it ({place} would never play)')
     if "balance" in raw:
         c.number(raw, "balance", path, 0.0, 1.0)
     if "irregularity" in raw:
@@ -166,10 +168,10 @@ def repeat_problem(rep: object) -> str | None:
     if rep == "infinite":
         return None
     if isinstance(rep, bool) or not isinstance(rep, (int, float)):
-        return f"{show(rep)} is not a whole number or \"infinite\""
+        return f'{show(rep)} is not a whole number or "infinite"'
     number = as_double(rep)
     if not (math.isfinite(number) and number.is_integer()):
-        return f"{show(rep)} is not a whole number or \"infinite\""
+        return f'{show(rep)} is not a whole number or "infinite"'
     if not 1 <= rep <= REPEAT_MAX:
         return f"{show(rep)} is outside [1, {REPEAT_MAX}]"
     return None

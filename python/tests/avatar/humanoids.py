@@ -22,37 +22,72 @@ from respira.avatar.character import Character
 from respira.avatar.gltf import ELEMENT_ARRAY_BUFFER, GlbBuilder
 
 MIXAMO = {
-    "Root": "mixamorig:Root", "pelvis": "mixamorig:Hips", "spine_01": "mixamorig:Spine",
-    "spine_02": "mixamorig:Spine1", "spine_03": "mixamorig:Spine2", "neck_01": "mixamorig:Neck",
+    "Root": "mixamorig:Root",
+    "pelvis": "mixamorig:Hips",
+    "spine_01": "mixamorig:Spine",
+    "spine_02": "mixamorig:Spine1",
+    "spine_03": "mixamorig:Spine2",
+    "neck_01": "mixamorig:Neck",
     "head": "mixamorig:Head",
 }
 for s, S in (("l", "Left"), ("r", "Right")):
-    MIXAMO |= {f"clavicle_{s}": f"mixamorig:{S}Shoulder", f"upperarm_{s}": f"mixamorig:{S}Arm",
-               f"lowerarm_{s}": f"mixamorig:{S}ForeArm", f"hand_{s}": f"mixamorig:{S}Hand",
-               f"thigh_{s}": f"mixamorig:{S}UpLeg", f"calf_{s}": f"mixamorig:{S}Leg",
-               f"foot_{s}": f"mixamorig:{S}Foot", f"ball_{s}": f"mixamorig:{S}ToeBase"}
-    for f, F in (("thumb", "Thumb"), ("index", "Index"), ("middle", "Middle"), ("ring", "Ring"),
-                 ("pinky", "Pinky")):
+    MIXAMO |= {
+        f"clavicle_{s}": f"mixamorig:{S}Shoulder",
+        f"upperarm_{s}": f"mixamorig:{S}Arm",
+        f"lowerarm_{s}": f"mixamorig:{S}ForeArm",
+        f"hand_{s}": f"mixamorig:{S}Hand",
+        f"thigh_{s}": f"mixamorig:{S}UpLeg",
+        f"calf_{s}": f"mixamorig:{S}Leg",
+        f"foot_{s}": f"mixamorig:{S}Foot",
+        f"ball_{s}": f"mixamorig:{S}ToeBase",
+    }
+    for f, F in (
+        ("thumb", "Thumb"),
+        ("index", "Index"),
+        ("middle", "Middle"),
+        ("ring", "Ring"),
+        ("pinky", "Pinky"),
+    ):
         for k in (1, 2, 3):
             MIXAMO[f"{f}_0{k}_{s}"] = f"mixamorig:{S}Hand{F}{k}"
 
-VROID: dict[str, str] = {"Root": "Root", "pelvis": "J_Bip_C_Hips", "spine_01": "J_Bip_C_Spine",
-                         "spine_02": "J_Bip_C_Chest", "spine_03": "J_Bip_C_UpperChest",
-                         "neck_01": "J_Bip_C_Neck", "head": "J_Bip_C_Head"}
-VRM_ROLE = {"pelvis": "hips", "spine_01": "spine", "spine_02": "chest", "spine_03": "upperChest",
-            "neck_01": "neck", "head": "head"}
+VROID: dict[str, str] = {
+    "Root": "Root",
+    "pelvis": "J_Bip_C_Hips",
+    "spine_01": "J_Bip_C_Spine",
+    "spine_02": "J_Bip_C_Chest",
+    "spine_03": "J_Bip_C_UpperChest",
+    "neck_01": "J_Bip_C_Neck",
+    "head": "J_Bip_C_Head",
+}
+VRM_ROLE = {
+    "pelvis": "hips",
+    "spine_01": "spine",
+    "spine_02": "chest",
+    "spine_03": "upperChest",
+    "neck_01": "neck",
+    "head": "head",
+}
 for s, S, side in (("l", "L", "left"), ("r", "R", "right")):
-    for ge, vr, role in (("clavicle", "Shoulder", "Shoulder"), ("upperarm", "UpperArm", "UpperArm"),
-                         ("lowerarm", "LowerArm", "LowerArm"), ("hand", "Hand", "Hand"),
-                         ("thigh", "UpperLeg", "UpperLeg"), ("calf", "LowerLeg", "LowerLeg"),
-                         ("foot", "Foot", "Foot"), ("ball", "ToeBase", "Toes")):
+    for ge, vr, role in (
+        ("clavicle", "Shoulder", "Shoulder"),
+        ("upperarm", "UpperArm", "UpperArm"),
+        ("lowerarm", "LowerArm", "LowerArm"),
+        ("hand", "Hand", "Hand"),
+        ("thigh", "UpperLeg", "UpperLeg"),
+        ("calf", "LowerLeg", "LowerLeg"),
+        ("foot", "Foot", "Foot"),
+        ("ball", "ToeBase", "Toes"),
+    ):
         VROID[f"{ge}_{s}"] = f"J_Bip_{S}_{vr}"
         VRM_ROLE[f"{ge}_{s}"] = f"{side}{role}"
-    for f, F, parts in (("thumb", "Thumb", ("Metacarpal", "Proximal", "Distal")),
-                        ("index", "Index", ("Proximal", "Intermediate", "Distal")),
-                        ("middle", "Middle", ("Proximal", "Intermediate", "Distal")),
-                        ("ring", "Ring", ("Proximal", "Intermediate", "Distal")),
-                        ("pinky", "Little", ("Proximal", "Intermediate", "Distal"))):
+    for f, F, parts in (
+        ("thumb", "Thumb", ("Metacarpal", "Proximal", "Distal")),
+        ("index", "Index", ("Proximal", "Intermediate", "Distal")),
+        ("middle", "Middle", ("Proximal", "Intermediate", "Distal")),
+        ("ring", "Ring", ("Proximal", "Intermediate", "Distal")),
+        ("pinky", "Little", ("Proximal", "Intermediate", "Distal")),
+    ):
         for k, part in enumerate(parts, start=1):
             VROID[f"{f}_0{k}_{s}"] = f"J_Bip_{S}_{F}{k}"
             VRM_ROLE[f"{f}_0{k}_{s}"] = f"{side}{F}{part}"
@@ -81,13 +116,27 @@ def _rot(axis, deg):
     return np.eye(3) + np.sin(t) * k + (1 - np.cos(t)) * k @ k
 
 
-def _write(path: Path, prims: list[dict], names: list[str], parents: list[int], heads: np.ndarray,
-           *, target_names: list[str] | None = None, root_transform: dict | None = None,
-           extensions: dict | None = None) -> Path:
+def _write(
+    path: Path,
+    prims: list[dict],
+    names: list[str],
+    parents: list[int],
+    heads: np.ndarray,
+    *,
+    target_names: list[str] | None = None,
+    root_transform: dict | None = None,
+    extensions: dict | None = None,
+) -> Path:
     b = GlbBuilder(generator="respira tests")
     g = b.gltf
-    g.materials = [gl.Material(name="skin", pbrMetallicRoughness=gl.PbrMetallicRoughness(
-        baseColorFactor=[0.8, 0.6, 0.5, 1.0], metallicFactor=0.0, roughnessFactor=0.6))]
+    g.materials = [
+        gl.Material(
+            name="skin",
+            pbrMetallicRoughness=gl.PbrMetallicRoughness(
+                baseColorFactor=[0.8, 0.6, 0.5, 1.0], metallicFactor=0.0, roughnessFactor=0.6
+            ),
+        )
+    ]
     g.materials[0].emissiveFactor = None
     out_prims = []
     for p in prims:
@@ -96,9 +145,11 @@ def _write(path: Path, prims: list[dict], names: list[str], parents: list[int], 
             POSITION=b.accessor(p["positions"], kind=gl.VEC3, component=gl.FLOAT, minmax=True),
             NORMAL=b.accessor(p["normals"], kind=gl.VEC3, component=gl.FLOAT),
             JOINTS_0=b.accessor(p["joints"], kind=gl.VEC4, component=gl.UNSIGNED_BYTE),
-            WEIGHTS_0=b.accessor(p["weights"].astype(np.float32), kind=gl.VEC4, component=gl.FLOAT))
-        ind = b.accessor(p["triangles"].ravel(), kind=gl.SCALAR, component=gl.UNSIGNED_SHORT,
-                         target=ELEMENT_ARRAY_BUFFER)
+            WEIGHTS_0=b.accessor(p["weights"].astype(np.float32), kind=gl.VEC4, component=gl.FLOAT),
+        )
+        ind = b.accessor(
+            p["triangles"].ravel(), kind=gl.SCALAR, component=gl.UNSIGNED_SHORT, target=ELEMENT_ARRAY_BUFFER
+        )
         targets = [gl.Attributes(POSITION=b.sparse_vec3(n, t, tol=1e-9)) for t in p.get("targets", [])]
         out_prims.append(gl.Primitive(attributes=attrs, indices=ind, material=0, targets=targets or None))
     mesh = gl.Mesh(name="Body", primitives=out_prims)
@@ -122,9 +173,13 @@ def _write(path: Path, prims: list[dict], names: list[str], parents: list[int], 
         m = np.eye(4)
         m[:3, 3] = -heads[i]
         ibm[i] = m.T.ravel()
-    g.skins = [gl.Skin(inverseBindMatrices=b.accessor(ibm, kind=gl.MAT4, component=gl.FLOAT, target=None),
-                       joints=[base + i for i in range(len(names))],
-                       skeleton=1 if root_transform else roots[0])]
+    g.skins = [
+        gl.Skin(
+            inverseBindMatrices=b.accessor(ibm, kind=gl.MAT4, component=gl.FLOAT, target=None),
+            joints=[base + i for i in range(len(names))],
+            skeleton=1 if root_transform else roots[0],
+        )
+    ]
     g.scenes = [gl.Scene(nodes=[0, 1] if root_transform else [0] + roots)]
     g.scene = 0
     if extensions:
@@ -141,9 +196,14 @@ def _write(path: Path, prims: list[dict], names: list[str], parents: list[int], 
 
 def _prim(c: Character, k: int, positions=None, normals=None, targets=None) -> dict:
     p = c.primitives[k]
-    return {"positions": p.positions if positions is None else positions,
-            "normals": p.normals if normals is None else normals, "triangles": p.triangles,
-            "joints": p.joints, "weights": p.weights, "targets": targets or []}
+    return {
+        "positions": p.positions if positions is None else positions,
+        "normals": p.normals if normals is None else normals,
+        "triangles": p.triangles,
+        "joints": p.joints,
+        "weights": p.weights,
+        "targets": targets or [],
+    }
 
 
 def mixamo_glb(default_glb: Path, out: Path) -> Path:
@@ -154,8 +214,14 @@ def mixamo_glb(default_glb: Path, out: Path) -> Path:
     p = c.primitives[0]
     prim = _prim(c, 0, positions=p.positions @ to_zup.T, normals=p.normals @ _rot((1, 0, 0), 90.0).T)
     q = [float(x) for x in (-np.sin(np.pi / 4), 0.0, 0.0, np.cos(np.pi / 4))]
-    return _write(out, [prim], [MIXAMO[n] for n in names], parents, heads @ to_zup.T,
-                  root_transform={"rotation": q, "scale": [0.01, 0.01, 0.01]})
+    return _write(
+        out,
+        [prim],
+        [MIXAMO[n] for n in names],
+        parents,
+        heads @ to_zup.T,
+        root_transform={"rotation": q, "scale": [0.01, 0.01, 0.01]},
+    )
 
 
 def tpose(c: Character, names, parents, heads):
@@ -207,13 +273,32 @@ def vrm1(default_glb: Path, out: Path) -> Path:
         prims.append(_prim(c, k, positions=pos, normals=nrm, targets=targets))
     vrm_names = [VROID[n] for n in names]
     bones = {VRM_ROLE[n]: {"node": 1 + i} for i, n in enumerate(names) if n in VRM_ROLE}
-    ext = {"VRMC_vrm": {"specVersion": "1.0", "meta": {
-        "name": "Respira test humanoid", "version": "1", "authors": ["Respira tests"],
-        "licenseUrl": "https://vrm.dev/licenses/1.0/", "avatarPermission": "everyone",
-        "commercialUsage": "corporation", "creditNotation": "unnecessary", "allowRedistribution": True,
-        "modification": "allowModification"}, "humanoid": {"humanBones": bones}}}
-    return _write(out, prims, vrm_names, parents, new_heads,
-                  target_names=[c.target_names[i] for i in face], extensions=ext)
+    ext = {
+        "VRMC_vrm": {
+            "specVersion": "1.0",
+            "meta": {
+                "name": "Respira test humanoid",
+                "version": "1",
+                "authors": ["Respira tests"],
+                "licenseUrl": "https://vrm.dev/licenses/1.0/",
+                "avatarPermission": "everyone",
+                "commercialUsage": "corporation",
+                "creditNotation": "unnecessary",
+                "allowRedistribution": True,
+                "modification": "allowModification",
+            },
+            "humanoid": {"humanBones": bones},
+        }
+    }
+    return _write(
+        out,
+        prims,
+        vrm_names,
+        parents,
+        new_heads,
+        target_names=[c.target_names[i] for i in face],
+        extensions=ext,
+    )
 
 
 def no_humanoid(default_glb: Path, out: Path) -> Path:

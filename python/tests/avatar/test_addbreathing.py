@@ -13,10 +13,16 @@ from respira.avatar import build
 from respira.avatar.addbreathing import add_breathing, find_humanoid
 from respira.avatar.breathing import BELLY, CHEST
 from respira.avatar.character import Character
-from respira.avatar.cli import main
 from respira.avatar.errors import AvatarError, NoHumanoidError
 from respira.avatar.gltf import load
 from respira.avatar.measure import circumference, trunk_triangles
+from respira.cli import main as respira_main
+
+
+def main(argv: list[str]) -> int:
+    """``respira avatar …``."""
+    return respira_main(["avatar", *argv])
+
 
 UNIT = {"mixamo": 0.01, "vrm": 1.0}  # metres per file unit
 UP = {"mixamo": np.array([0.0, 0.0, 1.0]), "vrm": np.array([0.0, 1.0, 0.0])}
@@ -86,8 +92,10 @@ def test_measurements_in_file_units(humanoid_files, avatar, kind):
     ground = (b.positions @ up).min()
     height = ground + nipple / u
     chest = b.targets[c.target_index(CHEST)]
-    gain = (circumference(b.positions + chest, tri, height, up, fwd)
-            - circumference(b.positions, tri, height, up, fwd)) * u
+    gain = (
+        circumference(b.positions + chest, tri, height, up, fwd)
+        - circumference(b.positions, tri, height, up, fwd)
+    ) * u
     assert 0.05 <= gain <= 0.07, gain
     navel = avatar.extras["respira"]["landmarks"]["navelVertex"]
     forward = (b.targets[c.target_index(BELLY)][navel] @ fwd) * u
@@ -166,23 +174,69 @@ def test_name_schemes():
             nodes[parent].setdefault("children", []).append(child)
         return {"nodes": nodes}
 
-    unreal = ["pelvis", "spine_01", "spine_02", "spine_03", "spine_04", "spine_05", "neck_01", "head",
-              "upperarm_l", "upperarm_r", "thigh_l", "thigh_r"]
+    unreal = [
+        "pelvis",
+        "spine_01",
+        "spine_02",
+        "spine_03",
+        "spine_04",
+        "spine_05",
+        "neck_01",
+        "head",
+        "upperarm_l",
+        "upperarm_r",
+        "thigh_l",
+        "thigh_r",
+    ]
     h = find_humanoid(doc(unreal, {1: 0, 2: 1, 3: 2, 4: 3, 5: 4, 6: 5, 7: 6}))
     assert unreal[h.bones["chest"]] == "spine_05" and unreal[h.bones["spine"]] == "spine_01"
-    rpm = ["Hips", "Spine", "Spine1", "Spine2", "Neck", "Head", "LeftArm", "RightArm", "LeftUpLeg",
-           "RightUpLeg"]
+    rpm = [
+        "Hips",
+        "Spine",
+        "Spine1",
+        "Spine2",
+        "Neck",
+        "Head",
+        "LeftArm",
+        "RightArm",
+        "LeftUpLeg",
+        "RightUpLeg",
+    ]
     h = find_humanoid(doc(rpm, {1: 0, 2: 1, 3: 2, 4: 3, 5: 4}))
     assert rpm[h.bones["chest"]] == "Spine2" and h.scheme.startswith("Ready Player Me")
-    mh = ["root", "spine05", "spine04", "spine03", "spine02", "spine01", "neck01", "head",
-          "upperarm01.L", "upperarm01.R", "upperleg01.L", "upperleg01.R"]
+    mh = [
+        "root",
+        "spine05",
+        "spine04",
+        "spine03",
+        "spine02",
+        "spine01",
+        "neck01",
+        "head",
+        "upperarm01.L",
+        "upperarm01.R",
+        "upperleg01.L",
+        "upperleg01.R",
+    ]
     h = find_humanoid(doc(mh, {1: 0, 2: 1, 3: 2, 4: 3, 5: 4, 6: 5, 7: 6}))
     assert mh[h.bones["chest"]] == "spine01"  # MakeHuman numbers its spine from the top
-    vrm0 = {"nodes": [{"name": f"n{i}"} for i in range(6)],
-            "extensions": {"VRM": {"humanoid": {"humanBones": [
-        {"bone": "chest", "node": 0}, {"bone": "neck", "node": 1}, {"bone": "leftUpperArm", "node": 2},
-        {"bone": "rightUpperArm", "node": 3}, {"bone": "leftUpperLeg", "node": 4},
-        {"bone": "rightUpperLeg", "node": 5}]}}}}
+    vrm0 = {
+        "nodes": [{"name": f"n{i}"} for i in range(6)],
+        "extensions": {
+            "VRM": {
+                "humanoid": {
+                    "humanBones": [
+                        {"bone": "chest", "node": 0},
+                        {"bone": "neck", "node": 1},
+                        {"bone": "leftUpperArm", "node": 2},
+                        {"bone": "rightUpperArm", "node": 3},
+                        {"bone": "leftUpperLeg", "node": 4},
+                        {"bone": "rightUpperLeg", "node": 5},
+                    ]
+                }
+            }
+        },
+    }
     assert find_humanoid(vrm0).bones["chest"] == 0
     with pytest.raises(NoHumanoidError, match="neck"):
         find_humanoid(doc(["Hips", "Spine2", "LeftArm", "RightArm", "LeftUpLeg", "RightUpLeg"], {}))

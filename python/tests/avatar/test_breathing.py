@@ -15,8 +15,13 @@ def _frame_and_body(rng):
     h = rng.uniform(-0.1, 1.1, 4000) * 0.58
     a = rng.uniform(0, 2 * np.pi, 4000)
     pts = np.stack([0.16 * np.sin(a), h, 0.05 + 0.11 * np.cos(a)], axis=1)
-    joints = {"hip_l": (0.1, 0.0, 0.0), "hip_r": (-0.1, 0.0, 0.0), "neck": (0.0, 0.58, 0.0),
-              "shoulder_l": (0.2, 0.5, 0.0), "shoulder_r": (-0.2, 0.5, 0.0)}
+    joints = {
+        "hip_l": (0.1, 0.0, 0.0),
+        "hip_r": (-0.1, 0.0, 0.0),
+        "neck": (0.0, 0.58, 0.0),
+        "shoulder_l": (0.2, 0.5, 0.0),
+        "shoulder_r": (-0.2, 0.5, 0.0),
+    }
     return pts, {k: np.array(v) for k, v in joints.items()}
 
 
@@ -29,8 +34,9 @@ def test_mask():
 def test_mask_diffusion_keeps_limbs_still():
     # a strip of triangles: trunk on the left, limb on the right
     n = 20
-    tris = np.array([[i, i + 1, i + n] for i in range(n - 1)]
-                    + [[i + 1, i + n + 1, i + n] for i in range(n - 1)])
+    tris = np.array(
+        [[i, i + 1, i + n] for i in range(n - 1)] + [[i + 1, i + n + 1, i + n] for i in range(n - 1)]
+    )
     limb = np.r_[np.linspace(0, 1, n), np.linspace(0, 1, n)]
     m = br.torso_mask(limb, tris)
     assert np.all(m[limb >= br.LIMB_CUTOFF] == 0) and m[0] > 0.5

@@ -40,9 +40,23 @@ def test_counts(avatar, doc):
     assert counts == {"body": 14517, "eyes": 1650, "teeth": 136, "tongue": 253}
     assert len(avatar.primitives[0].triangles) == 26756
     assert len(avatar.joint_names) == 53
-    assert {"Root", "pelvis", "spine_01", "spine_02", "spine_03", "neck_01", "head", "clavicle_l",
-            "upperarm_l", "lowerarm_l", "hand_l", "thigh_r", "calf_r", "foot_r",
-            "ball_r"} <= set(avatar.joint_names)
+    assert {
+        "Root",
+        "pelvis",
+        "spine_01",
+        "spine_02",
+        "spine_03",
+        "neck_01",
+        "head",
+        "clavicle_l",
+        "upperarm_l",
+        "lowerarm_l",
+        "hand_l",
+        "thigh_r",
+        "calf_r",
+        "foot_r",
+        "ball_r",
+    } <= set(avatar.joint_names)
     mesh_node = next(i for i, n in enumerate(doc["nodes"]) if "mesh" in n)
     assert mesh_node in doc["scenes"][doc["scene"]]["nodes"]  # skinned mesh at the root
 
@@ -157,8 +171,12 @@ def test_thoracic_target_is_anatomical(avatar):
     assert np.all(d[side, 0] * np.sign(p[side, 0]) > 0.004)  # lateral rib expansion
     back = level & (np.abs(p[:, 0]) < 0.03) & (p[:, 2] < 0)
     assert np.abs(d[back, 2]).max() < 2 * MM  # the spine stays
-    clavicles = (np.abs(p[:, 1] - 1.46) < 0.015) & (np.abs(p[:, 0]) > 0.04) & (np.abs(p[:, 0]) < 0.12) \
+    clavicles = (
+        (np.abs(p[:, 1] - 1.46) < 0.015)
+        & (np.abs(p[:, 0]) > 0.04)
+        & (np.abs(p[:, 0]) < 0.12)
         & (p[:, 2] > 0.03)
+    )
     assert d[clavicles, 1].mean() > 0.003  # clavicles rise at deep inspiration
     assert np.linalg.norm(d, axis=1).max() < 0.03
 

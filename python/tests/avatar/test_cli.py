@@ -6,7 +6,12 @@ import subprocess
 import sys
 
 from respira.avatar import build
-from respira.avatar.cli import main
+from respira.cli import main as respira_main
+
+
+def main(argv: list[str]) -> int:
+    """``respira avatar …``."""
+    return respira_main(["avatar", *argv])
 
 
 def test_module_entry_point_help():

@@ -14,7 +14,7 @@ import pytest
 
 from respira.avatar import contact
 from respira.avatar.character import Character
-from respira.avatar.render import Camera, Renderer
+from respira.avatar.render import Camera, SheetRenderer
 
 
 @pytest.fixture(scope="module")
@@ -33,16 +33,22 @@ def test_sheet_is_written(sheet):
 
 
 def test_expressions_render_differently(avatar):
-    r = Renderer(160, 160, 1)
-    views = {n: np.asarray(v).astype(int) for n, v in zip(["neutral", "fear", "joy"],
-             contact.face_views(avatar, ["neutral", "fear", "joy"], 160, r), strict=True)}
+    r = SheetRenderer(160, 160, 1)
+    views = {
+        n: np.asarray(v).astype(int)
+        for n, v in zip(
+            ["neutral", "fear", "joy"],
+            contact.face_views(avatar, ["neutral", "fear", "joy"], 160, r),
+            strict=True,
+        )
+    }
     for n in ("fear", "joy"):
         changed = np.abs(views[n] - views["neutral"]).sum(axis=2) > 30
         assert changed.mean() > 0.005, n
 
 
 def test_breathing_is_visible_in_profile(avatar):
-    r = Renderer(200, 300, 1)
+    r = SheetRenderer(200, 300, 1)
     views = contact.breathing_views(avatar, 200, r)
     diff = np.asarray(views[2])
     red = (diff[..., 0] > 200) & (diff[..., 1] < 60) & (diff[..., 2] < 60)
@@ -56,8 +62,9 @@ def test_renderer_draws_a_triangle():
 
     p = np.array([[-0.5, -0.5, 0], [0.5, -0.5, 0], [0, 0.5, 0]], float)
     n = np.tile([0, 0, 1.0], (3, 1))
-    img = Renderer(64, 64, 1, (0, 0, 0)).render(
-        [DrawMesh(p, n, np.array([[0, 1, 2]]), color=(1, 0, 0, 1))], Camera(eye=(0, 0, 2), target=(0, 0, 0)))
+    img = SheetRenderer(64, 64, 1, (0, 0, 0)).render(
+        [DrawMesh(p, n, np.array([[0, 1, 2]]), color=(1, 0, 0, 1))], Camera(eye=(0, 0, 2), target=(0, 0, 0))
+    )
     a = np.asarray(img)
     assert a[32, 32, 0] > 150 and a[32, 32, 0] > 2 * a[32, 32, 1] and a[2, 2].max() == 0
 

@@ -26,12 +26,18 @@ def test_expression_weights_scale_mix_and_clamp():
         face.expression_weights(p, "c")
 
 
-@pytest.mark.parametrize("mutate, message", [
-    (lambda d: d["presets"]["joy"].update(smile=1.0), "presets.joy.smile: not an ARKit face unit"),
-    (lambda d: d["presets"]["joy"].update(jawOpen=1.5), "presets.joy.jawOpen: weight 1.5 is not a number"),
-    (lambda d: d["presets"].pop("yawn"), "missing the study's faces ['yawn']"),
-    (lambda d: d.update(version=2), "version: expected 1"),
-])
+@pytest.mark.parametrize(
+    "mutate, message",
+    [
+        (lambda d: d["presets"]["joy"].update(smile=1.0), "presets.joy.smile: not an ARKit face unit"),
+        (
+            lambda d: d["presets"]["joy"].update(jawOpen=1.5),
+            "presets.joy.jawOpen: weight 1.5 is not a number",
+        ),
+        (lambda d: d["presets"].pop("yawn"), "missing the study's faces ['yawn']"),
+        (lambda d: d.update(version=2), "version: expected 1"),
+    ],
+)
 def test_bad_faces_files_are_refused(tmp_path, mutate, message):
     doc = json.loads(face.faces_path().read_text())
     mutate(doc)

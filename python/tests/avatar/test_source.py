@@ -41,8 +41,16 @@ def test_face_units_are_the_52_arkit_names(src):
 def test_game_engine_rig(src):
     rig = src.rig("game_engine")
     assert len(rig) == 53
-    assert {"pelvis", "spine_01", "spine_02", "spine_03", "neck_01", "head", "clavicle_l",
-            "upperarm_r"} <= set(rig)
+    assert {
+        "pelvis",
+        "spine_01",
+        "spine_02",
+        "spine_03",
+        "neck_01",
+        "head",
+        "clavicle_l",
+        "upperarm_r",
+    } <= set(rig)
     w = src.weights("game_engine")
     assert set(w) == set(rig)
 
@@ -59,8 +67,9 @@ def test_parse_target_rejects_bad_lines():
 
 
 def test_macro_weights_adult_male():
-    w = body.macro_weights(body.Phenotype(gender=1.0, age=0.5, muscle=0.5, weight=0.5, height=0.5,
-                                          proportions=0.5))
+    w = body.macro_weights(
+        body.Phenotype(gender=1.0, age=0.5, muscle=0.5, weight=0.5, height=0.5, proportions=0.5)
+    )
     assert w["macrodetails/universal-male-young-averagemuscle-averageweight.target.gz"] == pytest.approx(1.0)
     assert sum(v for k, v in w.items() if k.startswith("macrodetails/caucasian")) == pytest.approx(1 / 3)
     assert not any("female" in k or "height/" in k or "proportions/" in k for k in w)

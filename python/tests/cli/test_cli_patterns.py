@@ -10,14 +10,31 @@ import sys
 import pytest
 
 import respira
-from respira import cli, curve
+from respira.cli import main
+from respira.cli import patterns as cli
+from respira.timeline import stimulus as curve
 
-ORDER = ["neutral", "excitement", "relaxation", "focus", "pain", "relief", "boredom", "anger", "fear",
-         "panic", "disgust", "surprise", "startle", "sadness", "joy"]
+ORDER = [
+    "neutral",
+    "excitement",
+    "relaxation",
+    "focus",
+    "pain",
+    "relief",
+    "boredom",
+    "anger",
+    "fear",
+    "panic",
+    "disgust",
+    "surprise",
+    "startle",
+    "sadness",
+    "joy",
+]
 
 
 def run(capsys, *argv: str) -> tuple[int, str, str]:
-    code = cli.main(list(argv))
+    code = main(list(argv))
     out, err = capsys.readouterr()
     return code, out, err
 
@@ -38,8 +55,20 @@ def table_rows(out: str) -> dict[str, list[list[str]]]:
     import re
 
     lines = out.splitlines()
-    assert lines[0].split() == ["state", "layer", "kind", "rate/bpm", "length/s", "depth/%", "pauses/s",
-                                "repeat", "balance", "event/s", "video/s", "face"]
+    assert lines[0].split() == [
+        "state",
+        "layer",
+        "kind",
+        "rate/bpm",
+        "length/s",
+        "depth/%",
+        "pauses/s",
+        "repeat",
+        "balance",
+        "event/s",
+        "video/s",
+        "face",
+    ]
     rows: dict[str, list[list[str]]] = {}
     current = None
     for line in lines[2:]:
@@ -71,20 +100,46 @@ def test_affects_lists_the_15_patterns_in_paper_order(capsys):
     assert surprise[3][:5] == ["surprise", "linear", "27", "2.222", "5-25"]
     assert rows["startle"][1][:6] == ["@ startle", "keyframe (abs)", "(80)", "1.75", "5-35", "in 1"]
     assert rows["startle"][2][:5] == ["startle breathing", "linear", "35", "1.714", "5-35"]
-    assert rows["joy"][0][1:] == ["laugh", "keyframe (abs)", "(23.08)", "2.6", "5-55", "-", "1", "-",
-                                  "-", "3", "laughter (gesture)"]
+    assert rows["joy"][0][1:] == [
+        "laugh",
+        "keyframe (abs)",
+        "(23.08)",
+        "2.6",
+        "5-55",
+        "-",
+        "1",
+        "-",
+        "-",
+        "3",
+        "laughter (gesture)",
+    ]
     videos = [int(r[0][-2]) for name, r in rows.items() if name != "neutral"]
     assert sum(videos) == 108
 
 
 def test_affects_is_derived_from_the_loaded_patterns(capsys, monkeypatch):
-    fast = respira.load_pattern({"name": "neutral", "layers": [
-        {"name": "neutral", "cycle": {"kind": "sine", "post_expiratory_pause": 0.5}, "rate": 12,
-         "depth": [0.1, 0.3]}]})
+    fast = respira.load_pattern(
+        {
+            "name": "neutral",
+            "layers": [
+                {
+                    "name": "neutral",
+                    "cycle": {"kind": "sine", "post_expiratory_pause": 0.5},
+                    "rate": 12,
+                    "depth": [0.1, 0.3],
+                }
+            ],
+        }
+    )
     panic = respira.state("panic")
-    changed = dataclasses.replace(panic, duration=8.0, event_time=None,
-                                  pattern=respira.load_pattern({"name": "panic", "layers": [
-                                      {"cycle": {"kind": "linear"}, "rate": 70, "depth": [0.05, 0.22]}]}))
+    changed = dataclasses.replace(
+        panic,
+        duration=8.0,
+        event_time=None,
+        pattern=respira.load_pattern(
+            {"name": "panic", "layers": [{"cycle": {"kind": "linear"}, "rate": 70, "depth": [0.05, 0.22]}]}
+        ),
+    )
     table = dict(respira.affects(), panic=changed)
     monkeypatch.setattr(cli, "neutral", lambda: fast)
     monkeypatch.setattr(cli, "affects", lambda: table)
@@ -111,8 +166,9 @@ def test_affects_json(capsys):
 
 
 def test_python_dash_m_respira_affects():
-    done = subprocess.run([sys.executable, "-m", "respira", "affects"], capture_output=True, text=True,
-                          timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-m", "respira", "affects"], capture_output=True, text=True, timeout=120
+    )
     assert done.returncode == 0, done.stderr
     assert done.stderr == ""
     assert list(table_rows(done.stdout)) == ORDER
@@ -128,8 +184,9 @@ def test_curve_csv(capsys):
     tl = curve.timeline("panic")
     for i in (0, 15, 30, 180):
         t, v, c, b = (float(x) for x in lines[1 + i].split(","))
-        assert (t, v, c, b) == pytest.approx((tl.t[i], tl.volume[i], tl.weights["breathChest"][i],
-                                              tl.weights["breathBelly"][i]), abs=1e-9)
+        assert (t, v, c, b) == pytest.approx(
+            (tl.t[i], tl.volume[i], tl.weights["breathChest"][i], tl.weights["breathBelly"][i]), abs=1e-9
+        )
     assert float(lines[-1].split(",")[0]) == 6.0
 
 
@@ -173,8 +230,9 @@ def test_curve_of_a_pattern_file(capsys, tmp_path):
     assert min(volumes) == pytest.approx(0.1) and max(volumes) == pytest.approx(0.5)
     assert volumes[25] == pytest.approx(0.5)  # 6 bpm: the peak at 5 s
     # a file may use the library's gestures
-    path.write_text(json.dumps({"name": "sighing", "layers": [{"gesture": "sigh"},
-                                                             {"cycle": {"kind": "linear"}}]}))
+    path.write_text(
+        json.dumps({"name": "sighing", "layers": [{"gesture": "sigh"}, {"cycle": {"kind": "linear"}}]})
+    )
     code, out, _ = run(capsys, "curve", str(path), "--format", "json")
     assert code == 0 and json.loads(out)["state"] == "sighing"
     assert max(s["volume"] for s in json.loads(out)["samples"]) == pytest.approx(0.72, abs=1e-3)
@@ -183,9 +241,9 @@ def test_curve_of_a_pattern_file(capsys, tmp_path):
 # ----- bad input -------------------------------------------------------------------------
 def test_unknown_state(capsys):
     err = bad(capsys, "curve", "x")
-    assert err == 'respira: state: "x" is not one of ' + ", ".join(ORDER) + "\n"
+    assert err == 'respira curve: state: "x" is not one of ' + ", ".join(ORDER) + "\n"
     err = bad(capsys, "plot", "joy", "happiness", "-o", "never.png")
-    assert err.startswith('respira: state: "happiness" is not one of neutral, excitement, ')
+    assert err.startswith('respira plot: state: "happiness" is not one of neutral, excitement, ')
     assert err.count("\n") == 1
 
 
@@ -206,13 +264,25 @@ def test_pattern_file_that_is_not_json(capsys, tmp_path):
 
 def test_invalid_pattern_file_lists_every_problem(capsys, tmp_path):
     path = tmp_path / "wrong.json"
-    path.write_text(json.dumps({"layers": [
-        {"cycle": {"kind": "linear"}, "rate": 200, "depth": [0.3, 0.1]},
-        {"cycle": {"kind": "keyframe", "keyframes": [{"time": 0, "volume": 0.1}, {"time": 0.5, "volume": 2}]},
-         "repeat": 3}]}))
+    path.write_text(
+        json.dumps(
+            {
+                "layers": [
+                    {"cycle": {"kind": "linear"}, "rate": 200, "depth": [0.3, 0.1]},
+                    {
+                        "cycle": {
+                            "kind": "keyframe",
+                            "keyframes": [{"time": 0, "volume": 0.1}, {"time": 0.5, "volume": 2}],
+                        },
+                        "repeat": 3,
+                    },
+                ]
+            }
+        )
+    )
     err = bad(capsys, "curve", str(path))
     assert err.splitlines() == [
-        f"respira: {path}: not a valid pattern (5 problems)",
+        f"respira curve: {path}: not a valid pattern (5 problems)",
         "  layers[0].rate: 200 is outside [1, 120] breaths/min",
         "  layers[0].depth: [0.3, 0.1] must rise (low < high)",
         "  layers[1].cycle.keyframes[1].time: 0.5 must be 1 (the end of a relative cycle)",
@@ -226,25 +296,41 @@ def test_a_folder_is_not_a_pattern_file(capsys, tmp_path):
     assert err.count("\n") == 1 and str(tmp_path) in err
 
 
-@pytest.mark.parametrize("flag, value", [("--fps", "0"), ("--fps", "-30"), ("--fps", "1001"),
-                                         ("--fps", "nan"), ("--seconds", "0"), ("--seconds", "-2"),
-                                         ("--seconds", "3601"), ("--seconds", "inf")])
+@pytest.mark.parametrize(
+    "flag, value",
+    [
+        ("--fps", "0"),
+        ("--fps", "-30"),
+        ("--fps", "1001"),
+        ("--fps", "nan"),
+        ("--seconds", "0"),
+        ("--seconds", "-2"),
+        ("--seconds", "3601"),
+        ("--seconds", "inf"),
+    ],
+)
 def test_bad_sampling(capsys, flag, value):
     for command in (["curve", "panic"], ["plot", "panic", "-o", "never.png"]):
         err = bad(capsys, *command, flag, value)
         assert err.count("\n") == 1
-        assert err.startswith(f"respira: {flag}: ")
+        assert err.startswith(f"respira {command[0]}: {flag}: ")
 
 
 def test_bad_usage(capsys):
-    for argv in ([], ["breathe"], ["curve"], ["curve", "panic", "--format", "xml"],
-                 ["curve", "panic", "--fps", "fast"], ["curve", "panic", "--condition", "later"],
-                 ["plot", "panic"]):
+    for argv in (
+        [],
+        ["breathe"],
+        ["curve"],
+        ["curve", "panic", "--format", "xml"],
+        ["curve", "panic", "--fps", "fast"],
+        ["curve", "panic", "--condition", "later"],
+        ["plot", "panic"],
+    ):
         err = bad(capsys, *argv)
         assert err.count("\n") == 1, err
     for argv in (["plot", "-o", "x.png"], ["plot", "joy", "--figure1", "-o", "x.png"]):
         err = bad(capsys, *argv)
-        assert err == "respira: plot: give STATE… or --all or --figure1 (exactly one of them)\n"
+        assert err == "respira plot: give STATE… or --all or --figure1 (exactly one of them)\n"
 
 
 def test_help_exits_zero(capsys):

@@ -9,10 +9,27 @@ import pytest
 from matplotlib.image import imread
 
 import respira
-from respira import cli, curve, plot
+from respira.cli import main
+from respira.plot import volume as plot
+from respira.timeline import stimulus as curve
 
-STATES = ["neutral", "excitement", "relaxation", "focus", "pain", "relief", "boredom", "anger", "fear",
-          "panic", "disgust", "surprise", "startle", "sadness", "joy"]
+STATES = [
+    "neutral",
+    "excitement",
+    "relaxation",
+    "focus",
+    "pain",
+    "relief",
+    "boredom",
+    "anger",
+    "fear",
+    "panic",
+    "disgust",
+    "surprise",
+    "startle",
+    "sadness",
+    "joy",
+]
 C0 = np.array([0x1F, 0x77, 0xB4]) / 255.0  # matplotlib's first colour: the curves
 EVENT = np.array([0xC0, 0x39, 0x2B]) / 255.0
 
@@ -32,7 +49,7 @@ def share(path, rgb: np.ndarray, tol: float = 0.04) -> float:
 
 def test_plot_one_state(tmp_path, capsys):
     out = tmp_path / "surprise.png"
-    assert cli.main(["plot", "surprise", "-o", str(out)]) == 0
+    assert main(["plot", "surprise", "-o", str(out)]) == 0
     assert capsys.readouterr().out.strip() == str(out)
     assert png_size(out) == (1100, 480)
     assert out.stat().st_size > 20_000
@@ -43,13 +60,13 @@ def test_plot_one_state(tmp_path, capsys):
 
 def test_plot_several_states_and_control(tmp_path):
     out = tmp_path / "three.png"
-    assert cli.main(["plot", "excitement", "relaxation", "panic", "-o", str(out), "--with-control"]) == 0
+    assert main(["plot", "excitement", "relaxation", "panic", "-o", str(out), "--with-control"]) == 0
     assert png_size(out) == (1100, 480)
     for colour in ("#ff7f0e", "#2ca02c"):  # C1, C2: one line per state
-        rgb = np.array([int(colour[i:i + 2], 16) for i in (1, 3, 5)]) / 255.0
+        rgb = np.array([int(colour[i : i + 2], 16) for i in (1, 3, 5)]) / 255.0
         assert share(out, rgb) > 0.001
     control = tmp_path / "control.png"
-    assert cli.main(["plot", "panic", "--condition", "control", "-o", str(control)]) == 0
+    assert main(["plot", "panic", "--condition", "control", "-o", str(control)]) == 0
     assert png_size(control) == (1100, 480)
 
 
@@ -57,13 +74,13 @@ def test_plot_a_pattern_file(tmp_path):
     pattern = tmp_path / "mine.json"
     pattern.write_text('{"layers": [{"cycle": {"kind": "sine"}, "rate": 20, "depth": [0.1, 0.6]}]}')
     out = tmp_path / "mine.png"
-    assert cli.main(["plot", str(pattern), "-o", str(out), "--seconds", "5"]) == 0
+    assert main(["plot", str(pattern), "-o", str(out), "--seconds", "5"]) == 0
     assert png_size(out) == (1100, 480) and share(out, C0) > 0.002
 
 
 def test_plot_all(tmp_path, capsys):
     folder = tmp_path / "plots"
-    assert cli.main(["plot", "--all", "-o", str(folder), "--fps", "60"]) == 0
+    assert main(["plot", "--all", "-o", str(folder), "--fps", "60"]) == 0
     printed = capsys.readouterr().out.split()
     names = sorted(p.name for p in folder.iterdir())
     assert names == sorted([f"{s}.png" for s in STATES] + ["all.png"])
@@ -79,14 +96,14 @@ def test_plot_all(tmp_path, capsys):
     curve_px = np.all(np.abs(image - C0) < 0.04, axis=-1)
     for r in range(5):
         for c in range(3):
-            cell = curve_px[r * 276:(r + 1) * 276, c * 533:(c + 1) * 533]
+            cell = curve_px[r * 276 : (r + 1) * 276, c * 533 : (c + 1) * 533]
             assert cell.mean() > 0.002, (r, c)
     assert share(folder / "all.png", EVENT) > 0.0002  # disgust, surprise, startle
 
 
 def test_figure1(tmp_path):
     out = tmp_path / "figure1.png"
-    assert cli.main(["plot", "--figure1", "-o", str(out)]) == 0
+    assert main(["plot", "--figure1", "-o", str(out)]) == 0
     assert png_size(out) == (1200, 460)
     assert share(out, C0) > 0.005
 
@@ -123,9 +140,9 @@ def test_layer_change_labels():
 
 
 def test_plot_refuses_bad_outputs(tmp_path, capsys):
-    assert cli.main(["plot", "joy", "-o", str(tmp_path / "joy.jpg")]) == 2
+    assert main(["plot", "joy", "-o", str(tmp_path / "joy.jpg")]) == 2
     assert "-o" in capsys.readouterr().err
-    assert cli.main(["plot", "joy", "-o", str(tmp_path / "missing" / "joy.png")]) == 2
+    assert main(["plot", "joy", "-o", str(tmp_path / "missing" / "joy.png")]) == 2
     assert "does not exist" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
     with pytest.raises(ValueError):

@@ -31,8 +31,10 @@ def standin(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="session")
 def viewer_dist() -> Path:
     if not (VIEWER_DIST / "index.html").is_file():
-        pytest.fail(f"the viewer is not built ({VIEWER_DIST}/index.html is missing): run "
-                    "`npm run build -w viewer` (make test does)")
+        pytest.fail(
+            f"the viewer is not built ({VIEWER_DIST}/index.html is missing): run "
+            "`npm run build -w viewer` (make test does)"
+        )
     return VIEWER_DIST
 
 

@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from respira import curve
 from respira.library import STATES
 from respira.render.encode import Encoder
+from respira.timeline import stimulus as curve
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[2]
@@ -32,7 +32,9 @@ def make_standin(folder: Path, fps: float = 240.0) -> Path:
         for cond in ("control", "expressive"):
             tl = curve.timeline(name, cond, fps=fps)
             curves[f"{name}/{cond}"] = {
-                "fps": fps, "duration": tl.duration, "eventTime": tl.event_time,
+                "fps": fps,
+                "duration": tl.duration,
+                "eventTime": tl.event_time,
                 "volume": np.round(tl.volume, 6).tolist(),
                 "chest": np.round(tl.weights["breathChest"], 6).tolist(),
                 "belly": np.round(tl.weights["breathBelly"], 6).tolist(),
@@ -59,8 +61,10 @@ def draw_figure(h: int, w: int, chest: float, belly: float, sway: float, blink: 
     img = np.empty((h, w, 3), np.float32)
     img[:] = (72, 76, 85)
     skin = np.array([205, 160, 135], np.float32)
-    body = np.maximum(inside(0.0, -0.15, 0.42 + 0.03 * chest, 0.55 + 0.012 * chest),
-                      inside(0.0, -0.85, 0.38 + 0.025 * belly, 0.45))
+    body = np.maximum(
+        inside(0.0, -0.15, 0.42 + 0.03 * chest, 0.55 + 0.012 * chest),
+        inside(0.0, -0.85, 0.38 + 0.025 * belly, 0.45),
+    )
     shade = (0.8 + 0.2 * np.clip(1 - u, 0, 1))[..., None]
     img = img * (1 - body[..., None]) + skin * shade * body[..., None]
     for side in (-1, 1):
@@ -77,8 +81,16 @@ def draw_figure(h: int, w: int, chest: float, belly: float, sway: float, blink: 
     return out
 
 
-def synthetic_video(path: Path, name: str, condition: str, *, size=(320, 240), fps: float = 30.0,
-                    seconds: float | None = None, as_condition: str | None = None) -> Path:
+def synthetic_video(
+    path: Path,
+    name: str,
+    condition: str,
+    *,
+    size=(320, 240),
+    fps: float = 30.0,
+    seconds: float | None = None,
+    as_condition: str | None = None,
+) -> Path:
     """A synthetic stimulus of ``name`` whose torso breathes as ``as_condition`` (default:
     ``condition``) says, written to ``path`` by the renderer's encoder."""
     w, h = size
@@ -90,8 +102,11 @@ def synthetic_video(path: Path, name: str, condition: str, *, size=(320, 240), f
             sway = np.sin(2 * np.pi * 0.23 * t) + 0.5 * np.sin(2 * np.pi * 0.61 * t + 1.0)
             phase = t % 3.1
             blink = np.sin(np.pi * phase / 0.15) if phase < 0.15 else 0.0
-            enc.write(draw_figure(h, w, tl.weights["breathChest"][i], tl.weights["breathBelly"][i],
-                                  sway, blink).tobytes())
+            enc.write(
+                draw_figure(
+                    h, w, tl.weights["breathChest"][i], tl.weights["breathBelly"][i], sway, blink
+                ).tobytes()
+            )
     return path
 
 
@@ -101,8 +116,9 @@ def tmpfs(folder: Path, size: str) -> Iterator[Path | str]:
     yields the folder, or the reason it could not be mounted (a string: needs root)."""
     mount = folder / f"disk-{uuid.uuid4().hex[:6]}"
     mount.mkdir()
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(mount)],
-                          capture_output=True)
+    done = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(mount)], capture_output=True
+    )
     if done.returncode != 0:
         yield f"cannot mount a {size} tmpfs ({done.stderr.decode().strip()}); needs root"
         return

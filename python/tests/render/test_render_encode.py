@@ -19,7 +19,7 @@ def frames(n: int, w: int = 64, h: int = 48, seed: int = 0) -> list[bytes]:
     for i in range(n):
         f = np.zeros((h, w, 4), np.uint8)
         f[..., 0] = (i * 8) % 256
-        f[h // 4: h // 2, 4 + i % 20: 20 + i % 20, 1] = 200
+        f[h // 4 : h // 2, 4 + i % 20 : 20 + i % 20, 1] = 200
         f[..., 2] = rng.integers(0, 40, (h, w))
         f[..., 3] = 255
         out.append(f.tobytes())
@@ -33,8 +33,13 @@ def test_a_video_plays_in_browsers(tmp_path):
             enc.write(f)
     assert path.is_file() and not partial_path(path).exists()
     info, grey = read_video(path)
-    assert (info.codec, info.pix_fmt.split("(")[0], info.fps, info.size, info.frames) == \
-        ("h264", "yuv420p", 30.0, (64, 48), 45)
+    assert (info.codec, info.pix_fmt.split("(")[0], info.fps, info.size, info.frames) == (
+        "h264",
+        "yuv420p",
+        30.0,
+        (64, 48),
+        45,
+    )
     assert "bt709" in info.pix_fmt
     boxes = top_level_boxes(path)
     assert boxes.index("moov") < boxes.index("mdat")  # +faststart: plays while it loads
@@ -56,12 +61,15 @@ def test_yuv420p_frames_are_encoded_as_they_are(tmp_path):
             enc.write(np.concatenate([y.ravel(), u.ravel(), v.ravel()]).tobytes())
         with pytest.raises(EncodeError, match=f"expected {w * h * 3 // 2}"):
             enc.write(bytes(w * h * 4))
-    proc = subprocess.run([ffmpeg_exe(), "-v", "error", "-i", str(path), "-f", "rawvideo",
-                           "-pix_fmt", "yuv420p", "-"], capture_output=True, check=True)
+    proc = subprocess.run(
+        [ffmpeg_exe(), "-v", "error", "-i", str(path), "-f", "rawvideo", "-pix_fmt", "yuv420p", "-"],
+        capture_output=True,
+        check=True,
+    )
     frame = np.frombuffer(proc.stdout, np.uint8)[: w * h * 3 // 2].astype(int)
     assert np.abs(frame[: w * h].reshape(h, w) - y).max() <= 3
-    assert np.abs(frame[w * h: w * h * 5 // 4] - 90).max() <= 3
-    assert np.abs(frame[w * h * 5 // 4:] - 200).max() <= 3
+    assert np.abs(frame[w * h : w * h * 5 // 4] - 90).max() <= 3
+    assert np.abs(frame[w * h * 5 // 4 :] - 200).max() <= 3
     assert "bt709" in read_video(path)[0].pix_fmt
     with pytest.raises(EncodeError, match="pix_fmt: 'nv12' is not one of yuv420p, rgba"):
         Encoder(tmp_path / "x.mp4", w, h, 30, pix_fmt="nv12")

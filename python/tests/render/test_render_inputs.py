@@ -16,19 +16,30 @@ from respira.render.render import Job, check_disk, frame_count, parse_size
 from respira.render.server import RenderServer
 
 
-@pytest.mark.parametrize("text,size", [("640x480", (640, 480)), (" 320 X 240 ", (320, 240)),
-                                       ("16x16", (16, 16)), ("3840x2160", (3840, 2160))])
+@pytest.mark.parametrize(
+    "text,size",
+    [("640x480", (640, 480)), (" 320 X 240 ", (320, 240)), ("16x16", (16, 16)), ("3840x2160", (3840, 2160))],
+)
 def test_sizes(text, size):
     assert parse_size(text) == size
 
 
-@pytest.mark.parametrize("text,words", [
-    ("640", "not WIDTHxHEIGHT"), ("x480", "not WIDTHxHEIGHT"), ("-640x480", "not WIDTHxHEIGHT"),
-    ("640x480x3", "not WIDTHxHEIGHT"), ("axb", "not WIDTHxHEIGHT"),
-    ("0x480", "width 0 is outside 16…3840"), ("640x8", "height 8 is outside 16…3840"),
-    ("641x480", "width 641 is odd"), ("640x481", "height 481 is odd"),
-    ("100000x100", "width 100000 is outside"), ("3840x3840", "more than"),
-])
+@pytest.mark.parametrize(
+    "text,words",
+    [
+        ("640", "not WIDTHxHEIGHT"),
+        ("x480", "not WIDTHxHEIGHT"),
+        ("-640x480", "not WIDTHxHEIGHT"),
+        ("640x480x3", "not WIDTHxHEIGHT"),
+        ("axb", "not WIDTHxHEIGHT"),
+        ("0x480", "width 0 is outside 16…3840"),
+        ("640x8", "height 8 is outside 16…3840"),
+        ("641x480", "width 641 is odd"),
+        ("640x481", "height 481 is odd"),
+        ("100000x100", "width 100000 is outside"),
+        ("3840x3840", "more than"),
+    ],
+)
 def test_impossible_sizes(text, words):
     with pytest.raises(RenderError) as info:
         parse_size(text)
@@ -44,16 +55,19 @@ def test_unknown_state_lists_the_states(tmp_path):
     assert all(name in message for name in STATES)
 
 
-@pytest.mark.parametrize("kwargs,words", [
-    ({"condition": "neutral"}, "condition: 'neutral' is not control or expressive"),
-    ({"fps": 0}, "fps: 0 is outside 1…120"),
-    ({"fps": float("nan")}, "fps: nan is not a number"),
-    ({"seconds": 0}, "seconds: 0 is outside (0, 6]"),
-    ({"seconds": 6.5}, "seconds: 6.5 is outside (0, 6]"),
-    ({"seconds": 0.01}, "not a single frame"),
-    ({"seed": -1}, "seed: -1 is not an integer"),
-    ({"size": (641, 480)}, "odd"),
-])
+@pytest.mark.parametrize(
+    "kwargs,words",
+    [
+        ({"condition": "neutral"}, "condition: 'neutral' is not control or expressive"),
+        ({"fps": 0}, "fps: 0 is outside 1…120"),
+        ({"fps": float("nan")}, "fps: nan is not a number"),
+        ({"seconds": 0}, "seconds: 0 is outside (0, 6]"),
+        ({"seconds": 6.5}, "seconds: 6.5 is outside (0, 6]"),
+        ({"seconds": 0.01}, "not a single frame"),
+        ({"seed": -1}, "seed: -1 is not an integer"),
+        ({"size": (641, 480)}, "odd"),
+    ],
+)
 def test_bad_jobs(tmp_path, kwargs, words):
     job = Job("panic", kwargs.pop("condition", "expressive"), tmp_path / "p.mp4", **kwargs)
     with pytest.raises(RenderError) as info:

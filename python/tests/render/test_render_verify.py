@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from render_helpers import synthetic_video
 
+from respira.cli import main
 from respira.render import verify
-from respira.render.cli import main
 from respira.render.errors import RenderError
 
 
@@ -122,8 +122,21 @@ def test_a_broken_video(tmp_path):
 
 
 def test_the_command(videos, tmp_path, capsys):
-    assert main(["study", "verify", str(videos), "--allow-short", "--states", "panic,startle",
-                 "--plots", str(tmp_path / "plots")]) == 0
+    assert (
+        main(
+            [
+                "study",
+                "verify",
+                str(videos),
+                "--allow-short",
+                "--states",
+                "panic,startle",
+                "--plots",
+                str(tmp_path / "plots"),
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "4 of 4 videos show what their pattern says" in out
     assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == ["panic.png", "startle.png"]

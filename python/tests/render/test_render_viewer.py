@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from respira.render import verify
-from respira.render.render import Job, Renderer
+from respira.render.render import Job, RenderSession
 from respira.render.verify import read_video
 
 SIZE = (320, 240)
@@ -26,9 +26,12 @@ pytestmark = pytest.mark.viewer
 @pytest.fixture(scope="module")
 def rendered(chromium, viewer_dist, tmp_path_factory):
     folder = tmp_path_factory.mktemp("viewer-stimuli")
-    jobs = [Job(s, c, folder / f"{s}_{c}.mp4", SIZE, seconds=secs)
-            for s, secs in CLIPS.items() for c in ("control", "expressive")]
-    with Renderer(chromium, viewer_dist) as r:
+    jobs = [
+        Job(s, c, folder / f"{s}_{c}.mp4", SIZE, seconds=secs)
+        for s, secs in CLIPS.items()
+        for c in ("control", "expressive")
+    ]
+    with RenderSession(chromium, viewer_dist) as r:
         results = r.render(jobs, workers=2)
     return folder, {x.path.name: x for x in results}
 
@@ -69,13 +72,14 @@ def test_the_same_input_gives_the_same_frames(chromium, viewer_dist, tmp_path):
     digests, frames = [], []
     for k in range(2):  # two browsers with fresh profiles
         job = Job("startle", "expressive", tmp_path / f"{k}" / "startle_expressive.mp4", SIZE, seconds=1.5)
-        with Renderer(chromium, viewer_dist) as r:
+        with RenderSession(chromium, viewer_dist) as r:
             digests.append(r.render([job])[0].frames_digest)
         frames.append(read_video(job.path)[1])
     assert digests[0] == digests[1]
     np.testing.assert_array_equal(frames[0], frames[1])
-    assert (tmp_path / "0" / "startle_expressive.mp4").read_bytes() == \
-        (tmp_path / "1" / "startle_expressive.mp4").read_bytes()
+    assert (tmp_path / "0" / "startle_expressive.mp4").read_bytes() == (
+        tmp_path / "1" / "startle_expressive.mp4"
+    ).read_bytes()
 
 
 def test_the_first_seconds_are_the_whole_videos_first_seconds(rendered):

@@ -16,14 +16,16 @@ from statsmodels.stats.diagnostic import lilliefors
 from statsmodels.stats.multitest import multipletests
 from statsmodels.stats.power import TTestPower
 from study_helpers import independent_pairs
+from study_helpers import study_cli as cli
 
 from respira.library import STATES
-from respira.study import cli
 from respira.study.paper import TABLE2
 
-ROW = re.compile(r"^\| (?P<name>[A-Z][a-z]+)(?:<sup>(?P<marks>\*?[ab])</sup>)? \| (?P<cm>\d+\.\d\d) "
-                 r"\((?P<csd>\d+\.\d\d)\) \| (?P<em>\d+\.\d\d) \((?P<esd>\d+\.\d\d)\) \| "
-                 r"(?P<p>\d\.\d{3}) \((?P<r>\d\.\d{3})\) \|$")
+ROW = re.compile(
+    r"^\| (?P<name>[A-Z][a-z]+)(?:<sup>(?P<marks>\*?[ab])</sup>)? \| (?P<cm>\d+\.\d\d) "
+    r"\((?P<csd>\d+\.\d\d)\) \| (?P<em>\d+\.\d\d) \((?P<esd>\d+\.\d\d)\) \| "
+    r"(?P<p>\d\.\d{3}) \((?P<r>\d\.\d{3})\) \|$"
+)
 
 
 def table2(markdown: str, alpha: str = "0.05") -> dict[str, dict[str, str]]:
@@ -52,18 +54,33 @@ def independent(c: np.ndarray, e: np.ndarray, test: str | None = None) -> dict[s
     tt = stats.ttest_rel(e, c)
     wx = stats.wilcoxon(e, c, zero_method="wilcox", correction=False, method="approx")
     if test == "t":
-        p, r = tt.pvalue, math.sqrt(tt.statistic ** 2 / (tt.statistic ** 2 + tt.df))
+        p, r = tt.pvalue, math.sqrt(tt.statistic**2 / (tt.statistic**2 + tt.df))
     else:
         p, r = wx.pvalue, abs(wx.zstatistic) / math.sqrt(len(c))
     d = e - c
     ci = tt.confidence_interval(0.95)
     dz = d.mean() / np.std(d, ddof=1)
     n80 = TTestPower().solve_power(effect_size=abs(dz), alpha=0.05, power=0.8)
-    return {"test": test, "p": p, "r": r, "cm": c.mean(), "csd": np.std(c, ddof=1), "em": e.mean(),
-            "esd": np.std(e, ddof=1), "t": tt.statistic, "t_p": tt.pvalue, "wilcoxon_p": wx.pvalue,
-            "control_ks_p": lil[0], "expressive_ks_p": lil[1], "control_sw_p": stats.shapiro(c).pvalue,
-            "expressive_sw_p": stats.shapiro(e).pvalue, "ci_low": ci.low, "ci_high": ci.high, "dz": dz,
-            "n80": math.ceil(n80 if test == "t" else n80 * math.pi / 3)}
+    return {
+        "test": test,
+        "p": p,
+        "r": r,
+        "cm": c.mean(),
+        "csd": np.std(c, ddof=1),
+        "em": e.mean(),
+        "esd": np.std(e, ddof=1),
+        "t": tt.statistic,
+        "t_p": tt.pvalue,
+        "wilcoxon_p": wx.pvalue,
+        "control_ks_p": lil[0],
+        "expressive_ks_p": lil[1],
+        "control_sw_p": stats.shapiro(c).pvalue,
+        "expressive_sw_p": stats.shapiro(e).pvalue,
+        "ci_low": ci.low,
+        "ci_high": ci.high,
+        "dz": dz,
+        "n80": math.ceil(n80 if test == "t" else n80 * math.pi / 3),
+    }
 
 
 def test_analyze_sim41_matches_scipy_statsmodels_everywhere(sim41, tmp_path, capsys):
@@ -91,11 +108,22 @@ def test_analyze_sim41_matches_scipy_statsmodels_everywhere(sim41, tmp_path, cap
     for s in STATES:
         got, want = results[s], ref[s]
         assert got["test"] == want["test"] and int(got["n"]) == 41
-        for column, key in (("p", "p"), ("r", "r"), ("t", "t"), ("t_p", "t_p"), ("wilcoxon_p", "wilcoxon_p"),
-                            ("control_ks_p", "control_ks_p"), ("expressive_ks_p", "expressive_ks_p"),
-                            ("control_sw_p", "control_sw_p"), ("expressive_sw_p", "expressive_sw_p"),
-                            ("diff_ci95_low", "ci_low"), ("diff_ci95_high", "ci_high"), ("dz", "dz"),
-                            ("control_mean", "cm"), ("expressive_sd", "esd")):
+        for column, key in (
+            ("p", "p"),
+            ("r", "r"),
+            ("t", "t"),
+            ("t_p", "t_p"),
+            ("wilcoxon_p", "wilcoxon_p"),
+            ("control_ks_p", "control_ks_p"),
+            ("expressive_ks_p", "expressive_ks_p"),
+            ("control_sw_p", "control_sw_p"),
+            ("expressive_sw_p", "expressive_sw_p"),
+            ("diff_ci95_low", "ci_low"),
+            ("diff_ci95_high", "ci_high"),
+            ("dz", "dz"),
+            ("control_mean", "cm"),
+            ("expressive_sd", "esd"),
+        ):
             assert float(got[column]) == pytest.approx(float(want[key]), rel=1e-9, abs=1e-15), (s, column)
         assert float(got["p_holm"]) == pytest.approx(holm[s], rel=1e-9)
         assert int(got["n_for_power"]) == want["n80"]
@@ -145,8 +173,10 @@ def test_analyze_options_change_what_they_say(sim41, capsys):
     rows = table2(capsys.readouterr().out)
     for s in STATES:
         c, e = pairs[s]
-        ok = all(stats.kstest(x, "norm", args=(x.mean(), x.std(ddof=1)), method="asymp").pvalue >= 0.05
-                 for x in (c, e))
+        ok = all(
+            stats.kstest(x, "norm", args=(x.mean(), x.std(ddof=1)), method="asymp").pvalue >= 0.05
+            for x in (c, e)
+        )
         assert rows[s]["marks"].endswith("a" if ok else "b")
 
 
@@ -175,14 +205,21 @@ def test_large_simulated_study_reproduces_table2(sim_large, capsys):
         if paper.significant:
             assert row["marks"].startswith("*") and row["p"] == "0.000"
         want = independent(*pairs[s], test=paper.test)
-        assert (row["cm"], row["esd"], row["r"]) == (f"{want['cm']:.2f}", f"{want['esd']:.2f}",
-                                                     f"{want['r']:.3f}")
+        assert (row["cm"], row["esd"], row["r"]) == (
+            f"{want['cm']:.2f}",
+            f"{want['esd']:.2f}",
+            f"{want['r']:.3f}",
+        )
 
 
 def test_alpha_and_power_options_reach_the_table_and_results(sim41, tmp_path, capsys):
     out = tmp_path / "o"
-    assert cli.main(["analyze", str(sim41), "--alpha", "0.01", "--power", "0.9", "--test", "paper",
-                     "-o", str(out)]) == 0
+    assert (
+        cli.main(
+            ["analyze", str(sim41), "--alpha", "0.01", "--power", "0.9", "--test", "paper", "-o", str(out)]
+        )
+        == 0
+    )
     rows = table2(capsys.readouterr().out, alpha="0.01")
     pairs = independent_pairs(sim41)
     with open(out / "results.csv", newline="") as f:

@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 from scipy import stats
 from scipy.integrate import quad
+from study_helpers import study_cli as cli
 
 from respira.library import STATES
-from respira.study import cli, data, simulate
+from respira.study import data, simulate
 from respira.study import stats as st
 from respira.study.paper import TABLE2, N
 
@@ -66,8 +67,12 @@ def test_joint_probs_equal_an_independent_plackett_integration():
             return stats.norm.cdf(b)
         if b == np.inf:
             return stats.norm.cdf(a)
-        f = lambda r: math.exp(-(a * a - 2 * r * a * b + b * b) / (2 * (1 - r * r))) / (  # noqa: E731
-            2 * math.pi * math.sqrt(1 - r * r))
+
+        def f(r):
+            return math.exp(-(a * a - 2 * r * a * b + b * b) / (2 * (1 - r * r))) / (
+                2 * math.pi * math.sqrt(1 - r * r)
+            )
+
         return stats.norm.cdf(a) * stats.norm.cdf(b) + quad(f, 0, rho, epsabs=1e-13)[0]
 
     def cut(k, mu, s):  # upper cut of rating k
@@ -90,8 +95,11 @@ def test_wilcoxon_limit_equals_a_large_sample_scipy_wilcoxon(state):
     z = st.wilcoxon_spss(x[:, 0], x[:, 1]).z
     ref = stats.wilcoxon(x[:, 1], x[:, 0], zero_method="wilcox", correction=False, method="approx")
     assert abs(z) == pytest.approx(abs(ref.zstatistic))
-    for convention, n_r in (("pairs", len(x)), ("nonzero", int(np.sum(x[:, 0] != x[:, 1]))),
-                            ("observations", 2 * len(x))):
+    for convention, n_r in (
+        ("pairs", len(x)),
+        ("nonzero", int(np.sum(x[:, 0] != x[:, 1]))),
+        ("observations", 2 * len(x)),
+    ):
         # SE of Z/√N is about 1/√N ≤ 0.0023 here
         assert z / math.sqrt(n_r) == pytest.approx(simulate.wilcoxon_r_limit(pop.joint, convention), abs=0.01)
 

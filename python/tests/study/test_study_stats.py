@@ -26,7 +26,7 @@ def spss_wilcoxon_z(control, expressive):
     ranks = stats.rankdata(np.abs(d))
     t_plus = ranks[d > 0].sum()
     _, counts = np.unique(np.abs(d), return_counts=True)
-    var = n * (n + 1) * (2 * n + 1) / 24 - np.sum(counts ** 3 - counts) / 48
+    var = n * (n + 1) * (2 * n + 1) / 24 - np.sum(counts**3 - counts) / 48
     return (t_plus - n * (n + 1) / 4) / math.sqrt(var), t_plus, ranks[d < 0].sum()
 
 
@@ -47,7 +47,7 @@ def test_paired_t_equals_scipy_and_rosenthal_r(samples):
         assert res.t == pytest.approx(ref.statistic, rel=1e-12)
         assert res.p == pytest.approx(ref.pvalue, rel=1e-12)
         assert res.df == len(c) - 1
-        assert res.r == pytest.approx(math.sqrt(ref.statistic ** 2 / (ref.statistic ** 2 + len(c) - 1)))
+        assert res.r == pytest.approx(math.sqrt(ref.statistic**2 / (ref.statistic**2 + len(c) - 1)))
         d = e - c
         half = stats.t.ppf(0.975, len(d) - 1) * np.std(d, ddof=1) / math.sqrt(len(d))
         assert (res.ci_low, res.ci_high) == pytest.approx((d.mean() - half, d.mean() + half), rel=1e-12)
@@ -84,7 +84,7 @@ def test_wilcoxon_zero_handling_is_spss_not_pratt():
     # by hand: differences 0,0,1,2,2,0,2,3,0,1 → zeros dropped: 1,2,2,2,3,1 → average ranks
     # 1.5 (twice), 4 (three times), 6; all positive: T+ = 21; ties of 2 and 3 correct the variance
     assert (ours.t_plus, ours.t_minus, ours.n_nonzero, ours.n_zero) == (21.0, 0.0, 6, 4)
-    var = 6 * 7 * 13 / 24 - ((2 ** 3 - 2) + (3 ** 3 - 3)) / 48
+    var = 6 * 7 * 13 / 24 - ((2**3 - 2) + (3**3 - 3)) / 48
     assert ours.z == pytest.approx((21 - 6 * 7 / 4) / math.sqrt(var))
 
 
@@ -151,7 +151,8 @@ def test_power_equals_statsmodels_and_is_reached_by_simulation():
     assert n == math.ceil(TTestPower().solve_power(effect_size=0.5, alpha=0.05, power=0.8))
     assert st.participants_for_power(-0.5, "t", 0.05, 0.8) == n
     assert st.participants_for_power(0.5, "wilcoxon", 0.05, 0.8) == math.ceil(
-        TTestPower().solve_power(effect_size=0.5, alpha=0.05, power=0.8) * math.pi / 3)
+        TTestPower().solve_power(effect_size=0.5, alpha=0.05, power=0.8) * math.pi / 3
+    )
     assert st.participants_for_power(0.0, "t", 0.05, 0.8) is None
     assert st.participants_for_power(math.nan, "t", 0.05, 0.8) is None
     rng = np.random.default_rng(3)
@@ -200,8 +201,9 @@ def test_state_descriptives_dz_and_power():
     assert (res.expressive_mean, res.expressive_sd) == pytest.approx((e.mean(), np.std(e, ddof=1)))
     d = e - c
     assert res.dz == pytest.approx(d.mean() / np.std(d, ddof=1))
-    assert res.n_for_power == math.ceil(TTestPower().solve_power(effect_size=abs(res.dz), alpha=0.05,
-                                                                 power=0.8))
+    assert res.n_for_power == math.ceil(
+        TTestPower().solve_power(effect_size=abs(res.dz), alpha=0.05, power=0.8)
+    )
 
 
 def test_a_state_without_variance_in_the_differences_is_not_tested():

@@ -13,7 +13,12 @@ import httpx
 import pytest
 from survey_helpers import ADMIN, DIST, READY, ServerProcess, bearer, rid, start_body
 
-from respira.survey.cli import main
+from respira.cli import main as respira_main
+
+
+def main(argv: list[str]) -> int:
+    """``respira study …``."""
+    return respira_main(["study", *argv])
 
 
 def serve(capsys, *args):

@@ -8,20 +8,40 @@ import numpy as np
 import pytest
 
 import respira
-from respira import curve
+from respira.timeline import stimulus as curve
 
 FPS = 600.0  # fine sampling: a sampled extreme is within slope/FPS of the true one
 TOL = 2.0 / FPS  # time resolution of a measurement made from samples
 
 # The paper's video lengths (Study -> Conditions), in seconds.
-VIDEO = {"excitement": 7, "relaxation": 14, "focus": 6, "pain": 7, "relief": 7, "boredom": 7,
-         "anger": 5, "fear": 6, "panic": 6, "disgust": 9, "surprise": 10, "startle": 6,
-         "sadness": 15, "joy": 3}
+VIDEO = {
+    "excitement": 7,
+    "relaxation": 14,
+    "focus": 6,
+    "pain": 7,
+    "relief": 7,
+    "boredom": 7,
+    "anger": 5,
+    "fear": 6,
+    "panic": 6,
+    "disgust": 9,
+    "surprise": 10,
+    "startle": 6,
+    "sadness": 15,
+    "joy": 3,
+}
 
 # States whose expressive condition is one steady pattern: (rate bpm, low, high).
-STEADY = {"neutral": (15, 0.05, 0.25), "excitement": (40, 0.05, 0.40), "relaxation": (10, 0.05, 0.40),
-          "focus": (35, 0.05, 0.17), "anger": (40, 0.05, 0.40), "fear": (40, 0.05, 0.40),
-          "panic": (60, 0.05, 0.20), "sadness": (11, 0.05, 0.40)}
+STEADY = {
+    "neutral": (15, 0.05, 0.25),
+    "excitement": (40, 0.05, 0.40),
+    "relaxation": (10, 0.05, 0.40),
+    "focus": (35, 0.05, 0.17),
+    "anger": (40, 0.05, 0.40),
+    "fear": (40, 0.05, 0.40),
+    "panic": (60, 0.05, 0.20),
+    "sadness": (11, 0.05, 0.40),
+}
 
 
 # ----- measurements made on the samples only --------------------------------------------------
@@ -60,8 +80,9 @@ def sampled_rate(times: np.ndarray) -> float:
 
 
 def onset_times(tl: curve.Timeline, layer: str | None = None) -> np.ndarray:
-    return np.asarray([e.time for e in tl.events
-                       if e.type == "inspiration_onset" and (layer is None or e.layer == layer)])
+    return np.asarray(
+        [e.time for e in tl.events if e.type == "inspiration_onset" and (layer is None or e.layer == layer)]
+    )
 
 
 def rate_tolerance(rate: float, span_breaths: int) -> float:
@@ -211,7 +232,7 @@ def test_sigh_and_yawn_deep_inspiration_quick_expiration(name, peak, top):
 
 def test_yawn_holds_the_air():
     tl = curve.timeline("boredom", fps=FPS)
-    (start, end, value), = plateaus(tl.t, tl.volume)
+    ((start, end, value),) = plateaus(tl.t, tl.volume)
     assert value == pytest.approx(0.85, abs=1e-9)
     assert start == pytest.approx(2.4, abs=TOL) and end - start == pytest.approx(0.6, abs=TOL)
 
@@ -316,8 +337,9 @@ def test_csv_and_json_of_a_timeline():
     assert lines[0] == "t,volume,breathChest,breathBelly"
     assert len(lines) == 61 + 1
     row = [float(x) for x in lines[10].split(",")]
-    assert row == pytest.approx([tl.t[9], tl.volume[9], tl.weights["breathChest"][9],
-                                 tl.weights["breathBelly"][9]], abs=1e-9)
+    assert row == pytest.approx(
+        [tl.t[9], tl.volume[9], tl.weights["breathChest"][9], tl.weights["breathBelly"][9]], abs=1e-9
+    )
     doc = tl.to_json()
     assert doc["state"] == "focus" and doc["fps"] == 10 and len(doc["samples"]) == 61
     assert doc["samples"][5]["volume"] == tl.volume[5]

@@ -74,8 +74,7 @@ def chromium(chromium_executable):
 
     # launch() gives the browser a fresh temporary profile (user-data-dir), removed on close
     with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=str(chromium_executable), headless=True,
-                                    args=ARGS)
+        browser = pw.chromium.launch(executable_path=str(chromium_executable), headless=True, args=ARGS)
         yield browser
         browser.close()
 

@@ -305,12 +305,15 @@ def test_a_read_frame_is_the_picture_in_yuv420p(render):
     """frame({read: "yuv420p"}) gives the same picture as the canvas shows, converted to
     BT.709 limited-range yuv420p (Y plane, then U and V), rows top to bottom."""
     w, h = 160, 120
-    render.evaluate("o => respiraRender.stage(o)", {"state": "fear", "condition": "expressive", "width": w,
-                                                    "height": h, "fps": 30})
+    render.evaluate(
+        "o => respiraRender.stage(o)",
+        {"state": "fear", "condition": "expressive", "width": w, "height": h, "fps": 30},
+    )
     render.evaluate("respiraRender.seek(1.0).then(() => respiraRender.frame())")
     rgb = np.asarray(png(render.evaluate(GRAB)).convert("RGB"), dtype=float) / 255
-    data = np.array(render.evaluate("respiraRender.frame({read: 'yuv420p'}).then(b => Array.from(b))"),
-                    dtype=float)
+    data = np.array(
+        render.evaluate("respiraRender.frame({read: 'yuv420p'}).then(b => Array.from(b))"), dtype=float
+    )
     assert data.shape == (w * h * 3 // 2,)
     kr, kb = 0.2126, 0.0722
     luma = rgb @ np.array([kr, 1 - kr - kb, kb])
@@ -318,22 +321,27 @@ def test_a_read_frame_is_the_picture_in_yuv420p(render):
     assert np.abs(y - (16 + 219 * luma)).max() <= 1.0
     block = rgb.reshape(h // 2, 2, w // 2, 2, 3).mean(axis=(1, 3))
     block_luma = block @ np.array([kr, 1 - kr - kb, kb])
-    u = data[w * h: w * h * 5 // 4].reshape(h // 2, w // 2)
-    v = data[w * h * 5 // 4:].reshape(h // 2, w // 2)
+    u = data[w * h : w * h * 5 // 4].reshape(h // 2, w // 2)
+    v = data[w * h * 5 // 4 :].reshape(h // 2, w // 2)
     assert np.abs(u - (128 + 224 * (block[..., 2] - block_luma) / (2 * (1 - kb)))).max() <= 1.5
     assert np.abs(v - (128 + 224 * (block[..., 0] - block_luma) / (2 * (1 - kr)))).max() <= 1.5
     assert y.std() > 10 and np.ptp(v) > 10  # a picture with a face in it, not a blank frame
 
 
-@pytest.mark.parametrize(("options", "words"), [
-    ("{read: 'rgb'}", 'read: "rgb" is not "yuv420p"'),
-    ("{read: 'yuv420p', present: true}", "cannot be combined"),
-    ("{present: 1}", "present: 1 is not true or false"),
-    ("{fast: true}", "fast: unknown option"),
-    ("'now'", 'options: "now" is not an object'),
-])
+@pytest.mark.parametrize(
+    ("options", "words"),
+    [
+        ("{read: 'rgb'}", 'read: "rgb" is not "yuv420p"'),
+        ("{read: 'yuv420p', present: true}", "cannot be combined"),
+        ("{present: 1}", "present: 1 is not true or false"),
+        ("{fast: true}", "fast: unknown option"),
+        ("'now'", 'options: "now" is not an object'),
+    ],
+)
 def test_bad_frame_options(render, options, words):
-    render.evaluate("o => respiraRender.stage(o)", {"state": "joy", "condition": "control", "width": 64,
-                                                    "height": 48, "fps": 30})
+    render.evaluate(
+        "o => respiraRender.stage(o)",
+        {"state": "joy", "condition": "control", "width": 64, "height": 48, "fps": 30},
+    )
     message = render.evaluate(f"respiraRender.frame({options}).then(() => null, e => e.message)")
     assert message is not None and words in message and message.startswith("respiraRender.frame: ")

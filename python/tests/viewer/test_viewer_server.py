@@ -9,7 +9,7 @@ import sys
 import httpx
 import pytest
 
-from respira.viewer import cli
+from respira.cli import runner
 from respira.viewer.server import AVATAR_ROUTE, ViewerServer
 
 
@@ -85,7 +85,7 @@ def test_a_missing_avatar_is_a_404_not_a_crash(tmp_path):
 
 
 def test_cli_refuses_a_missing_build(tmp_path, capsys):
-    assert cli.main(["--dist", str(tmp_path), "--port", "0"]) == 2
+    assert runner.main(["view", "--dist", str(tmp_path), "--port", "0"]) == 2
     err = capsys.readouterr().err
     assert "not built" in err and "npm run build -w viewer" in err
 
@@ -95,7 +95,10 @@ def test_cli_refuses_a_port_in_use(tmp_path, capsys):
     with ViewerServer(tmp_path, None, "127.0.0.1", 0) as s:
         port = s.httpd.server_address[1]
         assert (
-            cli.main(["--dist", str(tmp_path), "--port", str(port), "--avatar", str(tmp_path / "a.glb")]) == 2
+            runner.main(
+                ["view", "--dist", str(tmp_path), "--port", str(port), "--avatar", str(tmp_path / "a.glb")]
+            )
+            == 2
         )
     err = capsys.readouterr().err
     assert f"127.0.0.1:{port}" in err and "in use" in err

@@ -5,22 +5,39 @@
     c = avatar.Character.load(path)
     c.morphed(c.expression("fear") | {"breathChest": 0.4, "breathBelly": 0.4})
 
-``respira avatar build`` / ``add-breathing`` are the command-line entry points (``cli.main``).
+``respira avatar build`` / ``add-breathing`` are the command-line entry points
+(:mod:`respira.cli.avatar`). The ``avatar`` extra (pygltflib, Pillow, moderngl, scipy) is
+imported on first use, so ``default_path()`` works with the core alone.
 """
 
-from .breathing import BELLY, CHEST, TARGET_NAMES
-from .character import Character
-from .errors import AvatarError, FetchError, NoHumanoidError
+from __future__ import annotations
 
-__all__ = ["BELLY", "CHEST", "TARGET_NAMES", "AvatarError", "Character", "FetchError", "NoHumanoidError",
-           "default_avatar", "default_path"]
+import importlib
+
+_EXPORTS = {
+    "BELLY": "breathing",
+    "CHEST": "breathing",
+    "TARGET_NAMES": "breathing",
+    "Character": "character",
+    "AvatarError": "errors",
+    "FetchError": "errors",
+    "NoHumanoidError": "errors",
+}
+
+__all__ = sorted(_EXPORTS) + ["default_avatar", "default_path"]
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def default_path():
     """Where the cached default character lives (it may not be built yet)."""
-    from .build import default_path as _p
+    from .fetch import default_avatar_path
 
-    return _p()
+    return default_avatar_path()
 
 
 def default_avatar():

@@ -1,5 +1,7 @@
-"""``python -m respira.avatar``: the avatar command line (see :mod:`respira.avatar.cli`)."""
+"""``python -m respira.avatar …``: the same as ``respira avatar …`` (see :mod:`respira.cli`)."""
 
-from .cli import main
+import sys
 
-raise SystemExit(main())
+from ..cli import main
+
+raise SystemExit(main(["avatar", *sys.argv[1:]]))

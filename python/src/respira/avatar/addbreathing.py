@@ -29,8 +29,20 @@ from . import breathing, gltf
 from .body import vertex_normals
 from .errors import AvatarError, NoHumanoidError
 
-ROLES = ("hips", "spine", "chest", "upperChest", "neck", "head", "leftShoulder", "rightShoulder",
-         "leftUpperArm", "rightUpperArm", "leftUpperLeg", "rightUpperLeg")
+ROLES = (
+    "hips",
+    "spine",
+    "chest",
+    "upperChest",
+    "neck",
+    "head",
+    "leftShoulder",
+    "rightShoulder",
+    "leftUpperArm",
+    "rightUpperArm",
+    "leftUpperLeg",
+    "rightUpperLeg",
+)
 
 # normalised name (lower case, alphanumerics only, "prefix:" removed) → role. Numbered spine
 # chains (spine_01…spine_05, Mixamo's Spine1/Spine2, MakeHuman's spine05…spine01) are ordered
@@ -79,8 +91,9 @@ def _vrm_bones(doc: dict) -> dict[str, int] | None:
         return {k: v["node"] for k, v in hb.items() if isinstance(v, dict) and "node" in v}
     if "VRM" in ext:
         hb = ext["VRM"].get("humanoid", {}).get("humanBones", [])
-        return {b["bone"]: b["node"] for b in hb
-                if isinstance(b, dict) and "bone" in b and b.get("node", -1) >= 0}
+        return {
+            b["bone"]: b["node"] for b in hb if isinstance(b, dict) and "bone" in b and b.get("node", -1) >= 0
+        }
     return None
 
 
@@ -132,13 +145,16 @@ def find_humanoid(doc: dict) -> Humanoid:
     missing = [r for r in need if r not in bones]
     if missing:
         raise NoHumanoidError(
-            "no humanoid chest found: the file has no bones for " + ", ".join(missing)
+            "no humanoid chest found: the file has no bones for "
+            + ", ".join(missing)
             + " (looked for a VRM humanoid map and MakeHuman/Unreal, Mixamo, Ready Player Me and VRM bone "
-            "names such as spine_03 / mixamorig:Spine2 / chest, neck, upper arms and upper legs)")
+            "names such as spine_03 / mixamorig:Spine2 / chest, neck, upper arms and upper legs)"
+        )
     return Humanoid(bones, scheme)
 
 
 # -- node transforms --------------------------------------------------------------------------
+
 
 def _local(node: dict) -> np.ndarray:
     if "matrix" in node:
@@ -146,9 +162,13 @@ def _local(node: dict) -> np.ndarray:
     t = np.array(node.get("translation", [0, 0, 0]), float)
     x, y, z, w = node.get("rotation", [0, 0, 0, 1])
     s = np.array(node.get("scale", [1, 1, 1]), float)
-    r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    r = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
     m = np.eye(4)
     m[:3, :3] = r * s
     m[:3, 3] = t
@@ -185,6 +205,7 @@ def _descendants(doc: dict, roots: list[int]) -> set[int]:
 
 # -- the edit ---------------------------------------------------------------------------------
 
+
 @dataclass
 class AddReport:
     path: Path
@@ -196,9 +217,11 @@ class AddReport:
 
     def lines(self) -> list[str]:
         moved = ", ".join(f"{k} {v}" for k, v in self.vertices_moved.items())
-        return [f"wrote {self.path}: {self.scheme} ({self.bones})",
-                f"  {self.primitives} primitive(s); vertices moved: {moved}; "
-                f"hip→neck {self.torso_length:.4g} (file units)"]
+        return [
+            f"wrote {self.path}: {self.scheme} ({self.bones})",
+            f"  {self.primitives} primitive(s); vertices moved: {moved}; "
+            f"hip→neck {self.torso_length:.4g} (file units)",
+        ]
 
 
 def _skin_joint_positions(d: gltf.Document, skin_index: int, parents) -> np.ndarray:
@@ -232,7 +255,7 @@ class _Weld:
 
 
 def _weld(pos: np.ndarray) -> _Weld:
-    key = np.round(pos / max(float(np.abs(pos).max()), 1e-9) * 2 ** 20).astype(np.int64)
+    key = np.round(pos / max(float(np.abs(pos).max()), 1e-9) * 2**20).astype(np.int64)
     _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
     return _Weld(inv.ravel(), first)
 
@@ -272,8 +295,11 @@ class _Appender:
             ct, dt = (5123, np.uint16) if n <= 65535 else (5125, np.uint32)
             iv = self.view(idx.astype(dt).tobytes())
             vv = self.view(np.ascontiguousarray(d[idx]).tobytes())
-            acc["sparse"] = {"count": int(len(idx)), "indices": {"bufferView": iv, "componentType": ct},
-                             "values": {"bufferView": vv}}
+            acc["sparse"] = {
+                "count": int(len(idx)),
+                "indices": {"bufferView": iv, "componentType": ct},
+                "values": {"bufferView": vv},
+            }
             shown[idx] = d[idx]
         if minmax:
             acc["min"] = [float(x) for x in shown.min(axis=0)]
@@ -302,8 +328,9 @@ def add_breathing(src: str | Path, out: str | Path, *, replace: bool = False) ->
             if joints & trunk_nodes:
                 jobs.setdefault(node["mesh"], node["skin"])
     if not jobs:
-        raise NoHumanoidError(f"{src}: found the humanoid bones ({hum.describe(doc)}) "
-                              "but no mesh skinned to them")
+        raise NoHumanoidError(
+            f"{src}: found the humanoid bones ({hum.describe(doc)}) but no mesh skinned to them"
+        )
 
     app = _Appender(d)
     moved = {breathing.CHEST: 0, breathing.BELLY: 0}
@@ -318,14 +345,20 @@ def add_breathing(src: str | Path, out: str | Path, *, replace: bool = False) ->
         def at(role: str, _where=where, _jpos=jpos, _skin=skin_index) -> np.ndarray:
             node = hum.bones[role]
             if node not in _where:
-                raise NoHumanoidError(f"{src}: bone {doc['nodes'][node].get('name', node)!r} ({role}) "
-                                      f"is not a joint of skin {_skin}")
+                raise NoHumanoidError(
+                    f"{src}: bone {doc['nodes'][node].get('name', node)!r} ({role}) "
+                    f"is not a joint of skin {_skin}"
+                )
             return _jpos[_where[node]]
 
         shoulders = ("leftUpperArm", "rightUpperArm")
-        frame = breathing.TorsoFrame.from_joints(hip_l=at("leftUpperLeg"), hip_r=at("rightUpperLeg"),
-                                                 neck=at("neck"), shoulder_l=at(shoulders[0]),
-                                                 shoulder_r=at(shoulders[1]))
+        frame = breathing.TorsoFrame.from_joints(
+            hip_l=at("leftUpperLeg"),
+            hip_r=at("rightUpperLeg"),
+            neck=at("neck"),
+            shoulder_l=at(shoulders[0]),
+            shoulder_r=at(shoulders[1]),
+        )
         length = frame.length
         limb_joint = np.array([j in limb_nodes for j in joint_nodes])
         mesh = doc["meshes"][mesh_index]
@@ -355,9 +388,11 @@ def add_breathing(src: str | Path, out: str | Path, *, replace: bool = False) ->
         for name in breathing.TARGET_NAMES:
             if name in existing_names[:n_existing]:
                 if not replace:
-                    raise AvatarError(f"{src}: mesh {mesh.get('name', mesh_index)!r} already has a "
-                                      f"{name!r} target "
-                                      "(use --replace to recompute it)")
+                    raise AvatarError(
+                        f"{src}: mesh {mesh.get('name', mesh_index)!r} already has a "
+                        f"{name!r} target "
+                        "(use --replace to recompute it)"
+                    )
                 slots[name] = existing_names.index(name)
         for p, item in zip(prims, data, strict=True):
             n = doc["accessors"][p["attributes"]["POSITION"]]["count"]

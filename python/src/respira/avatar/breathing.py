@@ -108,8 +108,9 @@ class TorsoFrame:
         return v[:, :1] * self.left + v[:, 1:2] * self.up + v[:, 2:3] * self.forward
 
 
-def torso_mask(limb_weight: np.ndarray, triangles: np.ndarray | None = None,
-               iterations: int = 6) -> np.ndarray:
+def torso_mask(
+    limb_weight: np.ndarray, triangles: np.ndarray | None = None, iterations: int = 6
+) -> np.ndarray:
     """1 on the trunk → 0 where the summed arm/leg/head skin weight reaches LIMB_CUTOFF.
 
     With ``triangles`` (of a welded mesh: seam duplicates must share a vertex), the mask is
@@ -139,8 +140,11 @@ class Sections:
     half_width: np.ndarray  # largest |x|
 
     def at(self, h: np.ndarray):
-        return (np.interp(h, self.h, self.back), np.interp(h, self.h, self.front),
-                np.interp(h, self.h, self.half_width))
+        return (
+            np.interp(h, self.h, self.back),
+            np.interp(h, self.h, self.front),
+            np.interp(h, self.h, self.half_width),
+        )
 
 
 def sections(local: np.ndarray, mask: np.ndarray, length: float, step: float = 0.02) -> Sections:
@@ -175,8 +179,9 @@ def sections(local: np.ndarray, mask: np.ndarray, length: float, step: float = 0
     return Sections(grid, *out)
 
 
-def breathing_fields(positions: np.ndarray, frame: TorsoFrame, mask: np.ndarray,
-                     secs: Sections | None = None) -> dict[str, np.ndarray]:
+def breathing_fields(
+    positions: np.ndarray, frame: TorsoFrame, mask: np.ndarray, secs: Sections | None = None
+) -> dict[str, np.ndarray]:
     """Displacements (n, 3) in mesh space of ``breathChest`` and ``breathBelly`` at weight 1.
 
     ``mask`` is the per-vertex torso mask (``torso_mask``); ``secs`` the trunk's
@@ -196,10 +201,12 @@ def breathing_fields(positions: np.ndarray, frame: TorsoFrame, mask: np.ndarray,
     lv = LEVELS
 
     # --- thoracic ---------------------------------------------------------------------------
-    ap = band(h, lv["costal_margin"] - 0.06, lv["xiphoid"] + 0.06, lv["nipple"] + 0.12,
-              lv["sternal_notch"] + 0.10)
-    lat = band(h, lv["costal_margin"] - 0.10, lv["costal_margin"] + 0.08, lv["nipple"] - 0.02,
-               lv["sternal_notch"])
+    ap = band(
+        h, lv["costal_margin"] - 0.06, lv["xiphoid"] + 0.06, lv["nipple"] + 0.12, lv["sternal_notch"] + 0.10
+    )
+    lat = band(
+        h, lv["costal_margin"] - 0.10, lv["costal_margin"] + 0.08, lv["nipple"] - 0.02, lv["sternal_notch"]
+    )
     rise = band(h, lv["xiphoid"] - 0.10, lv["nipple"], lv["sternal_notch"] - 0.02, lv["neck"] + 0.12)
     front_wall = smoothstep(0.25, 0.95, v)
     shoulder = band(h, lv["nipple"] + 0.05, lv["sternal_notch"], lv["neck"] - 0.02, lv["neck"] + 0.15)

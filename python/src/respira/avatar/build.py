@@ -25,10 +25,18 @@ from .errors import AvatarError
 from .gltf import ELEMENT_ARRAY_BUFFER, GlbBuilder
 from .source import AnnySource
 
-DEFAULT_NAME = "respira-default.glb"
+DEFAULT_NAME = fetch.DEFAULT_AVATAR
 # the modules whose code decides the .glb's content (the recipe stamp hashes them)
-RECIPE_MODULES = ("source.py", "body.py", "skeleton.py", "breathing.py", "face.py", "skin.py", "gltf.py",
-                  "build.py")
+RECIPE_MODULES = (
+    "source.py",
+    "body.py",
+    "skeleton.py",
+    "breathing.py",
+    "face.py",
+    "skin.py",
+    "gltf.py",
+    "build.py",
+)
 ARM_BONES = ("upperarm", "lowerarm", "hand", "thumb", "index", "middle", "ring", "pinky")
 LEG_BONES = ("thigh", "calf", "foot", "ball")
 HEAD_BONES = ("head",)
@@ -47,7 +55,8 @@ def bone_region(name: str) -> str:
 
 
 def default_path() -> Path:
-    return fetch.cache_dir() / "avatar" / DEFAULT_NAME
+    """Where the cached default character lives (:func:`fetch.default_avatar_path`)."""
+    return fetch.default_avatar_path()
 
 
 def recipe_stamp() -> str:
@@ -187,8 +196,13 @@ def assemble(src: AnnySource, progress=fetch._stderr):
     body_tris = body.make_part(src, "body", ["body"])
     mask = breathing.torso_mask(limb_w, body_tris.source[body_tris.triangles])
     hb = {n: heads[skel.index(n)] for n in ("thigh_l", "thigh_r", "neck_01", "upperarm_l", "upperarm_r")}
-    frame = breathing.TorsoFrame.from_joints(hip_l=hb["thigh_l"], hip_r=hb["thigh_r"], neck=hb["neck_01"],
-                                             shoulder_l=hb["upperarm_l"], shoulder_r=hb["upperarm_r"])
+    frame = breathing.TorsoFrame.from_joints(
+        hip_l=hb["thigh_l"],
+        hip_r=hb["thigh_r"],
+        neck=hb["neck_01"],
+        shoulder_l=hb["upperarm_l"],
+        shoulder_r=hb["upperarm_r"],
+    )
     nb = body.BODY_VERTICES
     fields = breathing.breathing_fields(posed[:nb], frame, mask[:nb])
     breath = {}
@@ -210,8 +224,9 @@ def assemble(src: AnnySource, progress=fetch._stderr):
         if uv:
             t = mesh.uvs[p.uv_index]
             uvs = np.stack([t[:, 0], 1.0 - t[:, 1]], axis=1)
-        pd = PartData(name, pos, nrm, p.triangles, joints_all[p.source], weights_all[p.source], material, uvs,
-                      p.source)
+        pd = PartData(
+            name, pos, nrm, p.triangles, joints_all[p.source], weights_all[p.source], material, uvs, p.source
+        )
         for tn in target_names:
             pd.targets[tn] = all_deltas[tn][p.source]
         _normal_deltas(pd, p.source, n_src)
@@ -244,9 +259,16 @@ def assemble(src: AnnySource, progress=fetch._stderr):
                 continue
             rot, tr = face.rigid_fit(posed[hv], posed[hv] + d)
             e_targets[tn].append(p @ rot.T + tr - p)
-    eyes = PartData("eyes", np.vstack(e_pos), np.vstack(e_nrm), np.vstack(e_tri),
-                    np.full((sum(len(x) for x in e_pos), 4), 0, np.int64),
-                    np.tile([1.0, 0, 0, 0], (sum(len(x) for x in e_pos), 1)), 1, np.vstack(e_uv))
+    eyes = PartData(
+        "eyes",
+        np.vstack(e_pos),
+        np.vstack(e_nrm),
+        np.vstack(e_tri),
+        np.full((sum(len(x) for x in e_pos), 4), 0, np.int64),
+        np.tile([1.0, 0, 0, 0], (sum(len(x) for x in e_pos), 1)),
+        1,
+        np.vstack(e_uv),
+    )
     eyes.joints[:, 0] = head_b
     for tn in target_names:
         eyes.targets[tn] = np.vstack(e_targets[tn])
@@ -271,11 +293,15 @@ def assemble(src: AnnySource, progress=fetch._stderr):
     lo, hi = skull.min(axis=0), skull.max(axis=0)
     centre = (lo + hi) / 2
     centre[1] = (eye_centres["l"][0][1] + eye_centres["r"][0][1]) / 2 + 0.01
-    centre[2] = (eye_centres["l"][0][2] - 0.085)
-    marks = skin.HeadLandmarks(eye_l=eye_centres["l"][0], eye_r=eye_centres["r"][0],
-                               eye_radius=eye_centres["l"][1], center=centre,
-                               waist_y=float(posed[navel, 1] - 0.085),
-                               leg_y=float(heads[skel.index("calf_l"), 1] + 0.25))
+    centre[2] = eye_centres["l"][0][2] - 0.085
+    marks = skin.HeadLandmarks(
+        eye_l=eye_centres["l"][0],
+        eye_r=eye_centres["r"][0],
+        eye_radius=eye_centres["l"][1],
+        center=centre,
+        waist_y=float(posed[navel, 1] - 0.085),
+        leg_y=float(heads[skel.index("calf_l"), 1] + 0.25),
+    )
     say("painting textures")
     arm_w = (weights_all * (regions == "arm")[joints_all]).sum(axis=1)[body_part.source]
     skin_img = skin.skin_texture(src, body_part.uvs, body_part.positions, body_part.triangles, marks, arm_w)
@@ -289,8 +315,16 @@ def assemble(src: AnnySource, progress=fetch._stderr):
     return parts, posed_skel, target_names, skin_img, eye_img, extras
 
 
-def write_glb(path: Path, parts: list[PartData], skel: skeleton.Skeleton, target_names: list[str],
-              skin_img, eye_img, presets: dict, asset_extras: dict) -> int:
+def write_glb(
+    path: Path,
+    parts: list[PartData],
+    skel: skeleton.Skeleton,
+    target_names: list[str],
+    skin_img,
+    eye_img,
+    presets: dict,
+    asset_extras: dict,
+) -> int:
     b = GlbBuilder(generator="respira avatar build")
     g = b.gltf
     # images, textures, materials
@@ -298,22 +332,39 @@ def write_glb(path: Path, parts: list[PartData], skel: skeleton.Skeleton, target
     skin_img.save(jpg, "JPEG", quality=90, optimize=True)
     png = io.BytesIO()
     eye_img.save(png, "PNG", optimize=True)
-    g.samplers = [gl.Sampler(magFilter=gl.LINEAR, minFilter=gl.LINEAR_MIPMAP_LINEAR,
-                             wrapS=gl.REPEAT, wrapT=gl.REPEAT)]
+    g.samplers = [
+        gl.Sampler(magFilter=gl.LINEAR, minFilter=gl.LINEAR_MIPMAP_LINEAR, wrapS=gl.REPEAT, wrapT=gl.REPEAT)
+    ]
     b.image(jpg.getvalue(), "image/jpeg", "skin")
     b.image(png.getvalue(), "image/png", "eye")
     g.textures = [gl.Texture(sampler=0, source=0, name="skin"), gl.Texture(sampler=0, source=1, name="eye")]
     teeth = list(_srgb_to_linear([204, 194, 176])) + [1.0]
     mouth = list(_srgb_to_linear([150, 66, 70])) + [1.0]
     g.materials = [
-        gl.Material(name="skin", pbrMetallicRoughness=gl.PbrMetallicRoughness(
-            baseColorTexture=gl.TextureInfo(index=0), metallicFactor=0.0, roughnessFactor=0.6)),
-        gl.Material(name="eye", pbrMetallicRoughness=gl.PbrMetallicRoughness(
-            baseColorTexture=gl.TextureInfo(index=1), metallicFactor=0.0, roughnessFactor=0.12)),
-        gl.Material(name="teeth", pbrMetallicRoughness=gl.PbrMetallicRoughness(
-            baseColorFactor=[float(x) for x in teeth], metallicFactor=0.0, roughnessFactor=0.35)),
-        gl.Material(name="tongue", pbrMetallicRoughness=gl.PbrMetallicRoughness(
-            baseColorFactor=[float(x) for x in mouth], metallicFactor=0.0, roughnessFactor=0.5)),
+        gl.Material(
+            name="skin",
+            pbrMetallicRoughness=gl.PbrMetallicRoughness(
+                baseColorTexture=gl.TextureInfo(index=0), metallicFactor=0.0, roughnessFactor=0.6
+            ),
+        ),
+        gl.Material(
+            name="eye",
+            pbrMetallicRoughness=gl.PbrMetallicRoughness(
+                baseColorTexture=gl.TextureInfo(index=1), metallicFactor=0.0, roughnessFactor=0.12
+            ),
+        ),
+        gl.Material(
+            name="teeth",
+            pbrMetallicRoughness=gl.PbrMetallicRoughness(
+                baseColorFactor=[float(x) for x in teeth], metallicFactor=0.0, roughnessFactor=0.35
+            ),
+        ),
+        gl.Material(
+            name="tongue",
+            pbrMetallicRoughness=gl.PbrMetallicRoughness(
+                baseColorFactor=[float(x) for x in mouth], metallicFactor=0.0, roughnessFactor=0.5
+            ),
+        ),
     ]
     for m in g.materials:
         m.emissiveFactor = None
@@ -330,8 +381,9 @@ def write_glb(path: Path, parts: list[PartData], skel: skeleton.Skeleton, target
         attrs.JOINTS_0 = b.accessor(part.joints, kind=gl.VEC4, component=gl.UNSIGNED_BYTE)
         attrs.WEIGHTS_0 = b.accessor(_exact_weights(part.weights), kind=gl.VEC4, component=gl.FLOAT)
         ind_type = gl.UNSIGNED_SHORT if n <= 65535 else gl.UNSIGNED_INT
-        indices = b.accessor(part.triangles.ravel(), kind=gl.SCALAR, component=ind_type,
-                             target=ELEMENT_ARRAY_BUFFER)
+        indices = b.accessor(
+            part.triangles.ravel(), kind=gl.SCALAR, component=ind_type, target=ELEMENT_ARRAY_BUFFER
+        )
         zero = None
         targets = []
         for tn in target_names:
@@ -345,8 +397,15 @@ def write_glb(path: Path, parts: list[PartData], skel: skeleton.Skeleton, target
             pa = b.sparse_vec3(n, d, tol=1e-6)
             na = b.sparse_vec3(n, dn if dn is not None else np.zeros((n, 3)), tol=0.0, minmax=False)
             targets.append(gl.Attributes(POSITION=pa, NORMAL=na))
-        prims.append(gl.Primitive(attributes=attrs, indices=indices, material=part.material, targets=targets,
-                                  extras={"part": part.name}))
+        prims.append(
+            gl.Primitive(
+                attributes=attrs,
+                indices=indices,
+                material=part.material,
+                targets=targets,
+                extras={"part": part.name},
+            )
+        )
     g.meshes = [gl.Mesh(name="Character", primitives=prims, weights=[0.0] * len(target_names))]
 
     # skeleton nodes: node 0 is the skinned mesh (at the scene root), joints follow
@@ -365,17 +424,26 @@ def write_glb(path: Path, parts: list[PartData], skel: skeleton.Skeleton, target
         ibm[i] = m.T  # glTF matrices are column-major
     ibm_acc = b.accessor(ibm.reshape(len(skel.names), 16), kind=gl.MAT4, component=gl.FLOAT, target=None)
     roots = [offset + i for i in range(len(skel.names)) if skel.parents[i] < 0]
-    g.skins = [gl.Skin(name="game_engine", inverseBindMatrices=ibm_acc,
-                       joints=list(range(offset, offset + len(skel.names))),
-                       skeleton=roots[0])]
+    g.skins = [
+        gl.Skin(
+            name="game_engine",
+            inverseBindMatrices=ibm_acc,
+            joints=list(range(offset, offset + len(skel.names))),
+            skeleton=roots[0],
+        )
+    ]
     g.scenes = [gl.Scene(name="Respira", nodes=[0] + roots)]
     g.scene = 0
-    g.asset.copyright = ("Body, rig and targets: MakeHuman (CC0 1.0, via the anny wheel); face units: "
-                         "Face Units asset pack by Mika Suominen (CC0 1.0). See NOTICE.")
+    g.asset.copyright = (
+        "Body, rig and targets: MakeHuman (CC0 1.0, via the anny wheel); face units: "
+        "Face Units asset pack by Mika Suominen (CC0 1.0). See NOTICE."
+    )
     # extras are set on the JSON after pygltflib's serialisation, which would drop empty objects
     # (the "neutral" preset is {})
-    extras = {"mesh": {"targetNames": target_names, "expressions": presets},
-              "asset": {"respira": asset_extras}}
+    extras = {
+        "mesh": {"targetNames": target_names, "expressions": presets},
+        "asset": {"respira": asset_extras},
+    }
     return b.save(path, extras=extras)
 
 
@@ -385,7 +453,7 @@ def _exact_weights(w: np.ndarray) -> np.ndarray:
     for _ in range(3):
         s = out.sum(axis=1, dtype=np.float32)
         first = np.argmax(out, axis=1)
-        out[np.arange(len(out)), first] += (np.float32(1) - s)
+        out[np.arange(len(out)), first] += np.float32(1) - s
     return out
 
 
@@ -415,7 +483,9 @@ def build(out: Path | str | None = None, *, wheel: Path | None = None, progress=
     asset_extras = {
         "stamp": recipe_stamp(),
         "source": f"{fetch.PACKAGE}=={fetch.VERSION} (sha256 {fetch.SHA256})",
-        "units": "metres", "up": "+Y", "forward": "+Z",
+        "units": "metres",
+        "up": "+Y",
+        "forward": "+Z",
         "pose": "standing, arms hanging at the sides, baked into the bind pose",
         "phenotype": body.DEFAULT_PHENOTYPE.__dict__,
         "details": body.DETAILS,
@@ -428,8 +498,16 @@ def build(out: Path | str | None = None, *, wheel: Path | None = None, progress=
     say("writing glTF")
     size = write_glb(tmp, parts, skel, target_names, skin_img, eye_img, presets, asset_extras)
     tmp.replace(path)
-    report = BuildReport(path, time.perf_counter() - t0, size, {p.name: len(p.positions) for p in parts},
-                         len(skel.names), len(target_names), c1 - c0, navel_fwd)
+    report = BuildReport(
+        path,
+        time.perf_counter() - t0,
+        size,
+        {p.name: len(p.positions) for p in parts},
+        len(skel.names),
+        len(target_names),
+        c1 - c0,
+        navel_fwd,
+    )
     return report
 
 

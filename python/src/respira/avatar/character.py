@@ -84,11 +84,17 @@ class Character:
                             images[src] = _image(doc, src)
                         tex = images[src]
             prim = Primitive(
-                name=p.get("extras", {}).get("part", f"primitive{k}"), positions=pos, normals=nrm,
-                triangles=tris, uvs=doc.accessor(a["TEXCOORD_0"]) if "TEXCOORD_0" in a else None,
+                name=p.get("extras", {}).get("part", f"primitive{k}"),
+                positions=pos,
+                normals=nrm,
+                triangles=tris,
+                uvs=doc.accessor(a["TEXCOORD_0"]) if "TEXCOORD_0" in a else None,
                 joints=doc.accessor(a["JOINTS_0"]) if "JOINTS_0" in a else None,
                 weights=doc.accessor(a["WEIGHTS_0"]) if "WEIGHTS_0" in a else None,
-                color=color, texture=tex, roughness=rough)
+                color=color,
+                texture=tex,
+                roughness=rough,
+            )
             for t in p.get("targets", []):
                 prim.targets.append(doc.accessor(t["POSITION"]) if "POSITION" in t else np.zeros_like(pos))
                 prim.normal_targets.append(doc.accessor(t["NORMAL"]) if "NORMAL" in t else None)
@@ -101,8 +107,14 @@ class Character:
         n_targets = len(prims[0].targets)
         if len(names) < n_targets:
             names += [str(i) for i in range(len(names), n_targets)]
-        return cls(prims, names, dict(m.get("extras", {}).get("expressions", {})), joints,
-                   dict(j.get("asset", {}).get("extras", {})), doc)
+        return cls(
+            prims,
+            names,
+            dict(m.get("extras", {}).get("expressions", {})),
+            joints,
+            dict(j.get("asset", {}).get("extras", {})),
+            doc,
+        )
 
     def target_index(self, name: str) -> int:
         try:
@@ -142,8 +154,10 @@ class Character:
 
         w = weights or {}
         pos, nrm = self.morphed(w), self.morphed_normals(w)
-        return [DrawMesh(pp, nn, p.triangles, p.uvs, p.color, p.texture, p.roughness)
-                for p, pp, nn in zip(self.primitives, pos, nrm, strict=True)]
+        return [
+            DrawMesh(pp, nn, p.triangles, p.uvs, p.color, p.texture, p.roughness)
+            for p, pp, nn in zip(self.primitives, pos, nrm, strict=True)
+        ]
 
 
 def _image(doc: gltf.Document, index: int):
@@ -154,7 +168,7 @@ def _image(doc: gltf.Document, index: int):
         bv = doc.json["bufferViews"][im["bufferView"]]
         buf = doc.buffers[bv["buffer"]]
         off = bv.get("byteOffset", 0)
-        data = bytes(buf[off: off + bv["byteLength"]])
+        data = bytes(buf[off : off + bv["byteLength"]])
     else:
         data = gltf._read_uri(im["uri"], doc.path or Path("."))
     return Image.open(io.BytesIO(data)).convert("RGB")

@@ -13,7 +13,7 @@ from PIL import Image, ImageDraw, ImageFont
 
 from .breathing import BELLY, CHEST
 from .character import Character
-from .render import Camera, Renderer
+from .render import Camera, SheetRenderer
 
 BG = (236, 236, 240)
 
@@ -47,8 +47,8 @@ def landmarks(c: Character) -> tuple[np.ndarray, np.ndarray, float]:
     return chest, head, top
 
 
-def face_views(c: Character, names: list[str], size: int = 300, renderer: Renderer | None = None):
-    r = renderer or Renderer(size, size, 3, BG)
+def face_views(c: Character, names: list[str], size: int = 300, renderer: SheetRenderer | None = None):
+    r = renderer or SheetRenderer(size, size, 3, BG)
     _chest, head, _top = landmarks(c)
     target = head + np.array([0.0, -0.01, 0.02])
     eye = target + np.array([-0.22, 0.03, 0.62])
@@ -73,10 +73,10 @@ def _outline_diff(base: Image.Image, moved: Image.Image) -> Image.Image:
     return Image.fromarray(out.astype(np.uint8))
 
 
-def breathing_views(c: Character, size: int = 300, renderer: Renderer | None = None):
+def breathing_views(c: Character, size: int = 300, renderer: SheetRenderer | None = None):
     """Side views at volume 0 and 1, silhouette differences (both targets, each alone) and the
     study's camera (45° to the character's right, framing the chest) at volume 0 and 1."""
-    r = renderer or Renderer(size, int(size * 1.5), 3, BG)
+    r = renderer or SheetRenderer(size, int(size * 1.5), 3, BG)
     chest, _head, _top = landmarks(c)
     mid_y = chest[1] - 0.12
     side = Camera(eye=(3.0, mid_y, 0.04), target=(0.0, mid_y, 0.04), ortho_height=0.80)
@@ -84,17 +84,19 @@ def breathing_views(c: Character, size: int = 300, renderer: Renderer | None = N
     s1 = r.render(c.draw_meshes(breath_weights(1.0)), side)
     sc = r.render(c.draw_meshes({CHEST: 1.0}), side)
     sb = r.render(c.draw_meshes({BELLY: 1.0}), side)
-    study = Renderer(r.width, r.height, r.ssaa, BG)
+    study = SheetRenderer(r.width, r.height, r.ssaa, BG)
     eye = chest + np.array([-0.9, 0.05, 0.9]) * 1.25
     cam = Camera(eye=tuple(eye), target=tuple(chest + np.array([0, 0.05, 0])), fov_y=30)
     t0 = study.render(c.draw_meshes(breath_weights(0.0)), cam)
     t1 = study.render(c.draw_meshes(breath_weights(1.0)), cam)
     return [
-        _label(s0, "side, volume 0"), _label(s1, "side, volume 1"),
+        _label(s0, "side, volume 0"),
+        _label(s1, "side, volume 1"),
         _label(_outline_diff(s0, s1), "volume 1 vs 0 (red: out)"),
         _label(_outline_diff(s0, sc), "breathChest alone"),
         _label(_outline_diff(s0, sb), "breathBelly alone"),
-        _label(t0, "study view, volume 0"), _label(t1, "study view, volume 1"),
+        _label(t0, "study view, volume 0"),
+        _label(t1, "study view, volume 1"),
     ]
 
 
@@ -112,18 +114,26 @@ def contact_sheet(glb: str | Path, out: str | Path, size: int = 300) -> Path:
     """Render the sheet to ``out`` (PNG) and return its path."""
     c = Character.load(glb)
     names = sorted(c.expressions, key=lambda n: (n != "neutral", list(c.expressions).index(n)))
-    r = Renderer(size, size, 3, BG)
+    r = SheetRenderer(size, size, 3, BG)
     faces = grid(face_views(c, names, size, r), 5)
     breath = grid(breathing_views(c, size), 7)
     title_h = 40
     w = max(faces.width, breath.width)
     sheet = Image.new("RGB", (w, title_h + faces.height + breath.height + title_h), (200, 200, 205))
     d = ImageDraw.Draw(sheet)
-    d.text((10, 10), f"Expression presets (spec/faces.json) - {Path(glb).name}", fill=(10, 10, 20),
-           font=_font(20))
+    d.text(
+        (10, 10),
+        f"Expression presets (spec/faces.json) - {Path(glb).name}",
+        fill=(10, 10, 20),
+        font=_font(20),
+    )
     sheet.paste(faces, (0, title_h))
-    d.text((10, title_h + faces.height + 10), "Breathing: volume 0 (max expiration) / 1 (max inspiration)",
-           fill=(10, 10, 20), font=_font(20))
+    d.text(
+        (10, title_h + faces.height + 10),
+        "Breathing: volume 0 (max expiration) / 1 (max inspiration)",
+        fill=(10, 10, 20),
+        font=_font(20),
+    )
     sheet.paste(breath, (0, 2 * title_h + faces.height))
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -17,23 +17,76 @@ from .errors import AvatarError
 
 # The 52 ARKit blendshape names, in Apple's documented order.
 ARKIT_UNITS = (
-    "browDownLeft", "browDownRight", "browInnerUp", "browOuterUpLeft", "browOuterUpRight",
-    "cheekPuff", "cheekSquintLeft", "cheekSquintRight",
-    "eyeBlinkLeft", "eyeBlinkRight", "eyeLookDownLeft", "eyeLookDownRight", "eyeLookInLeft",
-    "eyeLookInRight", "eyeLookOutLeft", "eyeLookOutRight", "eyeLookUpLeft", "eyeLookUpRight",
-    "eyeSquintLeft", "eyeSquintRight", "eyeWideLeft", "eyeWideRight",
-    "jawForward", "jawLeft", "jawOpen", "jawRight",
-    "mouthClose", "mouthDimpleLeft", "mouthDimpleRight", "mouthFrownLeft", "mouthFrownRight",
-    "mouthFunnel", "mouthLeft", "mouthLowerDownLeft", "mouthLowerDownRight", "mouthPressLeft",
-    "mouthPressRight", "mouthPucker", "mouthRight", "mouthRollLower", "mouthRollUpper",
-    "mouthShrugLower", "mouthShrugUpper", "mouthSmileLeft", "mouthSmileRight",
-    "mouthStretchLeft", "mouthStretchRight", "mouthUpperUpLeft", "mouthUpperUpRight",
-    "noseSneerLeft", "noseSneerRight", "tongueOut",
+    "browDownLeft",
+    "browDownRight",
+    "browInnerUp",
+    "browOuterUpLeft",
+    "browOuterUpRight",
+    "cheekPuff",
+    "cheekSquintLeft",
+    "cheekSquintRight",
+    "eyeBlinkLeft",
+    "eyeBlinkRight",
+    "eyeLookDownLeft",
+    "eyeLookDownRight",
+    "eyeLookInLeft",
+    "eyeLookInRight",
+    "eyeLookOutLeft",
+    "eyeLookOutRight",
+    "eyeLookUpLeft",
+    "eyeLookUpRight",
+    "eyeSquintLeft",
+    "eyeSquintRight",
+    "eyeWideLeft",
+    "eyeWideRight",
+    "jawForward",
+    "jawLeft",
+    "jawOpen",
+    "jawRight",
+    "mouthClose",
+    "mouthDimpleLeft",
+    "mouthDimpleRight",
+    "mouthFrownLeft",
+    "mouthFrownRight",
+    "mouthFunnel",
+    "mouthLeft",
+    "mouthLowerDownLeft",
+    "mouthLowerDownRight",
+    "mouthPressLeft",
+    "mouthPressRight",
+    "mouthPucker",
+    "mouthRight",
+    "mouthRollLower",
+    "mouthRollUpper",
+    "mouthShrugLower",
+    "mouthShrugUpper",
+    "mouthSmileLeft",
+    "mouthSmileRight",
+    "mouthStretchLeft",
+    "mouthStretchRight",
+    "mouthUpperUpLeft",
+    "mouthUpperUpRight",
+    "noseSneerLeft",
+    "noseSneerRight",
+    "tongueOut",
 )
 
 # The faces the study needs (spec/study.json names them); faces.json must define these.
-STUDY_PRESETS = ("neutral", "joy", "laughter", "anger", "fear", "disgust", "surprise", "sadness",
-                 "pain", "sigh", "yawn", "focusFrown", "startle")
+STUDY_PRESETS = (
+    "neutral",
+    "joy",
+    "laughter",
+    "anger",
+    "fear",
+    "disgust",
+    "surprise",
+    "sadness",
+    "pain",
+    "sigh",
+    "yawn",
+    "focusFrown",
+    "startle",
+)
 
 
 def faces_path() -> Path:
@@ -49,8 +102,9 @@ def validate_presets(doc: object, where: str = "faces.json") -> dict[str, dict[s
         raise AvatarError(f"{where}: expected an object")
     unknown = [k for k in doc if k not in ("$schema", "description", "version", "presets")]
     if unknown:
-        raise AvatarError(f"{where}: {unknown[0]}: unknown field "
-                          "(expected $schema, description, version, presets)")
+        raise AvatarError(
+            f"{where}: {unknown[0]}: unknown field (expected $schema, description, version, presets)"
+        )
     for key in ("$schema", "description"):
         if key in doc and not isinstance(doc[key], str):
             raise AvatarError(f"{where}: {key}: expected a string")
@@ -86,8 +140,9 @@ def load_presets(path: Path | None = None) -> dict[str, dict[str, float]]:
     return validate_presets(doc, str(p))
 
 
-def expression_weights(presets: dict[str, dict[str, float]], mix: dict[str, float] | str,
-                       strength: float = 1.0) -> dict[str, float]:
+def expression_weights(
+    presets: dict[str, dict[str, float]], mix: dict[str, float] | str, strength: float = 1.0
+) -> dict[str, float]:
     """ARKit unit weights of a preset (or a {preset: strength} mix): strength × weight, summed
     over the mix and clamped to [0, 1]."""
     if isinstance(mix, str):
@@ -102,6 +157,7 @@ def expression_weights(presets: dict[str, dict[str, float]], mix: dict[str, floa
 
 
 # -- eyes ------------------------------------------------------------------------------------
+
 
 def rigid_fit(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rotation R and translation t minimising |R a + t − b| (Kabsch)."""

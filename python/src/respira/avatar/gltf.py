@@ -17,7 +17,12 @@ import pygltflib as gl
 from .errors import AvatarError
 
 COMPONENT = {  # componentType → numpy dtype
-    5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32,
+    5120: np.int8,
+    5121: np.uint8,
+    5122: np.int16,
+    5123: np.uint16,
+    5125: np.uint32,
+    5126: np.float32,
 }
 NCOMP = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
@@ -39,18 +44,36 @@ class GlbBuilder:
 
     def view(self, data: bytes, target: int | None = None, stride: int | None = None) -> int:
         _pad4(self.blob)
-        self.gltf.bufferViews.append(gl.BufferView(buffer=0, byteOffset=len(self.blob), byteLength=len(data),
-                                                   target=target, byteStride=stride))
+        self.gltf.bufferViews.append(
+            gl.BufferView(
+                buffer=0, byteOffset=len(self.blob), byteLength=len(data), target=target, byteStride=stride
+            )
+        )
         self.blob += data
         return len(self.gltf.bufferViews) - 1
 
-    def accessor(self, array: np.ndarray, *, kind: str, component: int, normalized: bool = False,
-                 minmax: bool = False, target: int | None = ARRAY_BUFFER, name: str | None = None) -> int:
+    def accessor(
+        self,
+        array: np.ndarray,
+        *,
+        kind: str,
+        component: int,
+        normalized: bool = False,
+        minmax: bool = False,
+        target: int | None = ARRAY_BUFFER,
+        name: str | None = None,
+    ) -> int:
         arr = np.ascontiguousarray(array, dtype=COMPONENT[component])
         count = arr.shape[0]
         bv = self.view(arr.tobytes(), target=target)
-        acc = gl.Accessor(bufferView=bv, componentType=component, count=count, type=kind,
-                          normalized=normalized or None, name=name)
+        acc = gl.Accessor(
+            bufferView=bv,
+            componentType=component,
+            count=count,
+            type=kind,
+            normalized=normalized or None,
+            name=name,
+        )
         if minmax:
             flat = arr.reshape(count, -1)
             acc.min = [_num(x) for x in flat.min(axis=0)]
@@ -58,8 +81,9 @@ class GlbBuilder:
         self.gltf.accessors.append(acc)
         return len(self.gltf.accessors) - 1
 
-    def sparse_vec3(self, count: int, dense: np.ndarray, *, tol: float = 0.0, minmax: bool = True,
-                    name: str | None = None) -> int:
+    def sparse_vec3(
+        self, count: int, dense: np.ndarray, *, tol: float = 0.0, minmax: bool = True, name: str | None = None
+    ) -> int:
         """A VEC3 float accessor of ``count`` elements, zero except where |dense| > tol, stored
         sparsely without a base buffer view (the base is all zeros)."""
         d = np.asarray(dense, np.float32).reshape(count, 3)
@@ -70,9 +94,11 @@ class GlbBuilder:
             itype, dt = (gl.UNSIGNED_SHORT, np.uint16) if count <= 65535 else (gl.UNSIGNED_INT, np.uint32)
             iv = self.view(idx.astype(dt).tobytes())
             vv = self.view(np.ascontiguousarray(d[idx]).tobytes())
-            acc.sparse = gl.Sparse(count=len(idx),
-                                   indices=gl.AccessorSparseIndices(bufferView=iv, componentType=itype),
-                                   values=gl.AccessorSparseValues(bufferView=vv))
+            acc.sparse = gl.Sparse(
+                count=len(idx),
+                indices=gl.AccessorSparseIndices(bufferView=iv, componentType=itype),
+                values=gl.AccessorSparseValues(bufferView=vv),
+            )
             shown[idx] = d[idx]
         if minmax:
             acc.min = [_num(x) for x in shown.min(axis=0)]
@@ -110,6 +136,7 @@ def _num(x) -> float | int:
 
 
 # -- container --------------------------------------------------------------------------------
+
 
 def glb_bytes(doc: dict, bin_chunk: bytes | None) -> bytes:
     js = bytearray(json.dumps(doc, separators=(",", ":"), ensure_ascii=False).encode("utf-8"))
@@ -175,7 +202,7 @@ def parse_glb(data: bytes, name: str = "glb") -> tuple[dict, bytes | None]:
     off, doc, binchunk = 12, None, None
     while off + 8 <= min(length, len(data)):
         clen, ctype = struct.unpack_from("<II", data, off)
-        chunk = data[off + 8: off + 8 + clen]
+        chunk = data[off + 8 : off + 8 + clen]
         if ctype == CHUNK_JSON:
             doc = json.loads(chunk.decode("utf-8"))
         elif ctype == CHUNK_BIN and binchunk is None:
@@ -203,11 +230,18 @@ def _view_bytes(doc: Document, view_index: int) -> tuple[memoryview, int | None]
     bv = doc.json["bufferViews"][view_index]
     buf = doc.buffers[bv["buffer"]]
     off = bv.get("byteOffset", 0)
-    return memoryview(buf)[off: off + bv["byteLength"]], bv.get("byteStride")
+    return memoryview(buf)[off : off + bv["byteLength"]], bv.get("byteStride")
 
 
-def _read_plain(doc: Document, view_index: int, byte_offset: int, component: int, n: int, count: int,
-                stride: int | None = None) -> np.ndarray:
+def _read_plain(
+    doc: Document,
+    view_index: int,
+    byte_offset: int,
+    component: int,
+    n: int,
+    count: int,
+    stride: int | None = None,
+) -> np.ndarray:
     mv, vstride = _view_bytes(doc, view_index)
     dt = np.dtype(COMPONENT[component])
     elem = dt.itemsize * n
@@ -216,7 +250,7 @@ def _read_plain(doc: Document, view_index: int, byte_offset: int, component: int
         arr = np.frombuffer(mv, dtype=dt, count=count * n, offset=byte_offset)
         return arr.reshape(count, n).copy()
     raw = np.frombuffer(mv, dtype=np.uint8)
-    rows = np.stack([raw[byte_offset + i * stride: byte_offset + i * stride + elem] for i in range(count)])
+    rows = np.stack([raw[byte_offset + i * stride : byte_offset + i * stride + elem] for i in range(count)])
     return rows.view(dt).reshape(count, n).copy()
 
 
@@ -232,8 +266,9 @@ def read_accessor(doc: Document, index: int) -> np.ndarray:
     sp = acc.get("sparse")
     if sp:
         ind = sp["indices"]
-        idx = _read_plain(doc, ind["bufferView"], ind.get("byteOffset", 0), ind["componentType"], 1,
-                          sp["count"])[:, 0]
+        idx = _read_plain(
+            doc, ind["bufferView"], ind.get("byteOffset", 0), ind["componentType"], 1, sp["count"]
+        )[:, 0]
         val = sp["values"]
         vals = _read_plain(doc, val["bufferView"], val.get("byteOffset", 0), comp, n, sp["count"])
         arr = arr.copy()

@@ -34,8 +34,9 @@ def hull_perimeter(points2d: np.ndarray) -> float:
     return float(ConvexHull(points2d).area)  # in 2-D, "area" is the perimeter
 
 
-def circumference(positions: np.ndarray, triangles: np.ndarray, height: float,
-                  up=(0.0, 1.0, 0.0), forward=(0.0, 0.0, 1.0)) -> float:
+def circumference(
+    positions: np.ndarray, triangles: np.ndarray, height: float, up=(0.0, 1.0, 0.0), forward=(0.0, 0.0, 1.0)
+) -> float:
     """Tape-measure circumference of the section at ``height`` (mesh units)."""
     up = np.asarray(up, float) / np.linalg.norm(up)
     fw = np.asarray(forward, float)

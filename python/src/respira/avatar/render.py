@@ -148,7 +148,7 @@ void main() {
 
 
 @dataclass
-class Renderer:
+class SheetRenderer:
     """Offscreen renderer; ``render`` returns a PIL image of ``width`` × ``height``."""
 
     width: int = 640
@@ -245,7 +245,7 @@ class Renderer:
 def available() -> bool:
     """Whether a headless OpenGL context can be made here (for tests to report clearly)."""
     try:
-        Renderer(8, 8, 1)._context()
+        SheetRenderer(8, 8, 1)._context()
         return True
     except AvatarError:
         return False

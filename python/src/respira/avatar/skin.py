@@ -116,8 +116,15 @@ def _mask(src, name: str, size: int) -> np.ndarray:
     return np.asarray(src.mask(name).resize((size, size), Image.Resampling.BILINEAR), np.float32) / 255
 
 
-def skin_texture(src, uv: np.ndarray, positions: np.ndarray, triangles: np.ndarray,
-                 marks: HeadLandmarks, arm_weight: np.ndarray, size: int = 2048) -> Image.Image:
+def skin_texture(
+    src,
+    uv: np.ndarray,
+    positions: np.ndarray,
+    triangles: np.ndarray,
+    marks: HeadLandmarks,
+    arm_weight: np.ndarray,
+    size: int = 2048,
+) -> Image.Image:
     """The body's base-colour texture (sRGB). ``arm_weight`` per vertex keeps the shorts off
     the hands hanging beside them."""
     tm = texel_map(uv, triangles, size)
@@ -170,7 +177,7 @@ def skin_texture(src, uv: np.ndarray, positions: np.ndarray, triangles: np.ndarr
     for eye, sgn in ((marks.eye_l, 1.0), (marks.eye_r, -1.0)):
         s = (sgn * (hx - eye[0]) + 1.0 * er) / (3.2 * er)  # 0 inner end … 1 outer end
         sc = np.clip(s, 0, 1)
-        centre_y = eye[1] + 1.22 * er + 0.28 * er * np.sin(np.pi * sc ** 0.75) - 0.3 * er * sc
+        centre_y = eye[1] + 1.22 * er + 0.28 * er * np.sin(np.pi * sc**0.75) - 0.3 * er * sc
         half = er * (0.30 - 0.17 * sc)  # ~9 mm thick at the head, ~4 mm at the tail
         dist = np.abs(hy - centre_y) / half
         across = 1 - smoothstep(0.55, 1.15, dist)
@@ -183,8 +190,13 @@ def skin_texture(src, uv: np.ndarray, positions: np.ndarray, triangles: np.ndarr
     rgb[head] = hrgb
 
     # MakeHuman region masks
-    for name, col, k in (("lips", LIP, 0.85), ("aureolae", AREOLA, 0.8), ("fingernails", NAIL, 0.8),
-                         ("toenails", NAIL, 0.8), ("inside-mouth", MOUTH, 0.9)):
+    for name, col, k in (
+        ("lips", LIP, 0.85),
+        ("aureolae", AREOLA, 0.8),
+        ("fingernails", NAIL, 0.8),
+        ("toenails", NAIL, 0.8),
+        ("inside-mouth", MOUTH, 0.9),
+    ):
         m = _mask(src, name, size)[yy, xx]
         sel = np.flatnonzero(m > 0.004)
         rgb[sel] += (col - rgb[sel]) * (k * m[sel])[:, None]
@@ -193,7 +205,8 @@ def skin_texture(src, uv: np.ndarray, positions: np.ndarray, triangles: np.ndarr
 
     # shorts: waist to mid-thigh, all round
     shorts = smoothstep(marks.leg_y - 0.004, marks.leg_y + 0.004, y) * (
-        1 - smoothstep(marks.waist_y - 0.004, marks.waist_y + 0.004, y))
+        1 - smoothstep(marks.waist_y - 0.004, marks.waist_y + 0.004, y)
+    )
     shorts *= 1 - smoothstep(0.2, 0.5, arm)
     sel = np.flatnonzero(shorts > 0)
     col = SHORTS * (1 + 0.02 * coarse[sel, None] + 0.03 * fine[sel, None])
@@ -216,7 +229,7 @@ def eye_texture(size: int = 512, iris_radius: float = 0.083, pupil_radius: float
     rng = np.random.default_rng(7)
     fibres = np.zeros_like(r)
     for k in range(1, 40):
-        fibres += rng.normal() / k ** 0.7 * np.cos(k * ang + rng.uniform(0, 2 * np.pi))
+        fibres += rng.normal() / k**0.7 * np.cos(k * ang + rng.uniform(0, 2 * np.pi))
     fibres = fibres / np.abs(fibres).max()
     sclera = np.array([232, 226, 218], float)
     veins = smoothstep(0.2, 0.5, r)[..., None] * np.array([-5, -28, -28], float)

@@ -34,8 +34,9 @@ def validate(path: str | Path) -> dict:
     tool = tool_dir()
     if not (tool / "node_modules" / "gltf-validator").is_dir():
         raise AvatarError(f"gltf-validator is not installed: run `npm ci` in {tool}")
-    proc = subprocess.run([node, str(tool / "validate.mjs"), str(path)], capture_output=True, text=True,
-                          timeout=300)
+    proc = subprocess.run(
+        [node, str(tool / "validate.mjs"), str(path)], capture_output=True, text=True, timeout=300
+    )
     if proc.returncode != 0:
         raise AvatarError(f"gltf-validator failed on {path}: {proc.stderr.strip()}")
     return json.loads(proc.stdout)
@@ -43,8 +44,12 @@ def validate(path: str | Path) -> dict:
 
 def summary(report: dict) -> str:
     i = report["issues"]
-    head = (f"{report.get('uri', '?')}: {i['numErrors']} errors, {i['numWarnings']} warnings, "
-            f"{i['numInfos']} infos, {i['numHints']} hints")
-    lines = [head] + [f"  {m['severity']} {m['code']} {m.get('pointer', '')}: {m['message']}"
-                      for m in i.get("messages", [])[:20]]
+    head = (
+        f"{report.get('uri', '?')}: {i['numErrors']} errors, {i['numWarnings']} warnings, "
+        f"{i['numInfos']} infos, {i['numHints']} hints"
+    )
+    lines = [head] + [
+        f"  {m['severity']} {m['code']} {m.get('pointer', '')}: {m['message']}"
+        for m in i.get("messages", [])[:20]
+    ]
     return "\n".join(lines)

@@ -1,11 +1,11 @@
-"""The ``respira`` command line.
+"""The patterns' commands: ``respira affects``, ``respira curve`` and ``respira plot``.
 
     respira affects [--format text|json]
     respira curve STATE [--seconds S] [--fps F] [--format csv|json] [--condition expressive|control]
     respira plot STATE… -o FILE.png | --all -o DIR | --figure1 -o FILE.png
 
 STATE is ``neutral``, one of the 14 states of the study, or the path of a pattern JSON file.
-Bad input ends with exit code 2 and a message on stderr, never a traceback.
+``affects`` and ``curve`` need the core alone; ``plot`` the ``plot`` extra (matplotlib).
 """
 
 from __future__ import annotations
@@ -13,19 +13,13 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
 from pathlib import Path
 
-from . import curve
-from .errors import PatternError, RespiraError, js_number
-from .library import Affect, affects, gestures, neutral
-from .pattern import INFINITE, Layer, Pattern, load_pattern
-
-EXIT_USAGE = 2
-
-
-class CliError(RespiraError):
-    """Bad command-line input; the message is printed as ``respira: <message>``."""
+from .. import timeline as curve
+from ..errors import PatternError, js_number
+from ..library import CONDITIONS, Affect, affects, gestures, neutral
+from ..pattern import INFINITE, Layer, Pattern, load_pattern
+from .runner import CliError, command
 
 
 # ----- subjects: state names or pattern files ---------------------------------------------
@@ -39,14 +33,17 @@ def read_pattern(path: str) -> Pattern:
     try:
         raw = json.loads(text)
     except json.JSONDecodeError as error:
-        raise CliError(f"{path}: line {error.lineno} column {error.colno}: not valid JSON "
-                       f"({error.msg})") from None
+        raise CliError(
+            f"{path}: line {error.lineno} column {error.colno}: not valid JSON ({error.msg})"
+        ) from None
     try:
         pattern = load_pattern(raw, gestures())
     except PatternError as error:
         n = len(error.problems)
-        raise PatternError([f"{path}: not a valid pattern ({n} problem{'s' if n != 1 else ''})"]
-                           + [f"  {p}" for p in error.problems]) from None
+        raise PatternError(
+            [f"{path}: not a valid pattern ({n} problem{'s' if n != 1 else ''})"]
+            + [f"  {p}" for p in error.problems]
+        ) from None
     if pattern.name == "pattern" and not (isinstance(raw, dict) and "name" in raw):
         pattern = Pattern(pattern.layers, Path(path).stem, pattern.description, pattern.balance)
     return pattern
@@ -94,8 +91,16 @@ def layer_row(layer: Layer) -> dict:
 
 def affect_rows() -> list[dict]:
     """neutral and the 14 states (paper order): layers, event, video length and face."""
-    out = [{"state": "neutral", "layers": [layer_row(x) for x in neutral().layers],
-            "event_time": None, "event_layers": [], "duration": None, "face": None}]
+    out = [
+        {
+            "state": "neutral",
+            "layers": [layer_row(x) for x in neutral().layers],
+            "event_time": None,
+            "event_layers": [],
+            "duration": None,
+            "face": None,
+        }
+    ]
     for name, a in affects().items():
         out.append(_affect_row(name, a))
     return out
@@ -112,8 +117,20 @@ def _affect_row(name: str, a: Affect) -> dict:
     }
 
 
-HEADER = ("state", "layer", "kind", "rate/bpm", "length/s", "depth/%", "pauses/s", "repeat",
-          "balance", "event/s", "video/s", "face")
+HEADER = (
+    "state",
+    "layer",
+    "kind",
+    "rate/bpm",
+    "length/s",
+    "depth/%",
+    "pauses/s",
+    "repeat",
+    "balance",
+    "event/s",
+    "video/s",
+    "face",
+)
 
 
 def _cells(row: dict) -> list[str]:
@@ -127,8 +144,11 @@ def _cells(row: dict) -> list[str]:
     return [
         row["layer"],
         kind,
-        "-" if row["rate"] is None else
-        _num(row["rate"], 2) if row["domain"] == "relative" else f"({_num(row['rate'], 2)})",
+        "-"
+        if row["rate"] is None
+        else _num(row["rate"], 2)
+        if row["domain"] == "relative"
+        else f"({_num(row['rate'], 2)})",
         _num(row["length"]),
         "-" if depth is None else f"{_num(depth[0] * 100, 1)}-{_num(depth[1] * 100, 1)}",
         ", ".join(pauses) or "-",
@@ -142,11 +162,20 @@ def affects_table(rows: list[dict]) -> str:
     lines: list[list[str]] = [list(HEADER)]
     for row in rows:
         face = row["face"]
-        face_text = "-" if face is None else (
-            face["preset"] + ("" if face["weight"] == 1 else f" {_num(face['weight'])}")
-            + f" ({face['timing']})")
-        extra = ["-" if row["event_time"] is None else _num(row["event_time"]),
-                 "-" if row["duration"] is None else _num(row["duration"]), face_text]
+        face_text = (
+            "-"
+            if face is None
+            else (
+                face["preset"]
+                + ("" if face["weight"] == 1 else f" {_num(face['weight'])}")
+                + f" ({face['timing']})"
+            )
+        )
+        extra = [
+            "-" if row["event_time"] is None else _num(row["event_time"]),
+            "-" if row["duration"] is None else _num(row["duration"]),
+            face_text,
+        ]
         first = True
         for layer in row["layers"]:
             lines.append([row["state"] if first else ""] + _cells(layer) + (extra if first else ["", "", ""]))
@@ -159,14 +188,18 @@ def affects_table(rows: list[dict]) -> str:
     right = {3, 4, 8, 9, 10}  # numeric columns
 
     def fmt(line: list[str]) -> str:
-        return "  ".join(cell.rjust(w) if c in right else cell.ljust(w)
-                         for c, (cell, w) in enumerate(zip(line, widths, strict=True))).rstrip()
+        return "  ".join(
+            cell.rjust(w) if c in right else cell.ljust(w)
+            for c, (cell, w) in enumerate(zip(line, widths, strict=True))
+        ).rstrip()
 
     out = [fmt(lines[0]), fmt(["-" * w for w in widths])] + [fmt(line) for line in lines[1:]]
-    note = ("length: one cycle with its pauses (in = post-inspiratory, ex = post-expiratory); "
-            "(rate): of an absolute\ncycle (abs), 60 / its breathing time; @: the layers the "
-            "state's event switches to (set_pattern\nimmediate at event/s); video: the stimulus "
-            "length; the control condition plays neutral.")
+    note = (
+        "length: one cycle with its pauses (in = post-inspiratory, ex = post-expiratory); "
+        "(rate): of an absolute\ncycle (abs), 60 / its breathing time; @: the layers the "
+        "state's event switches to (set_pattern\nimmediate at event/s); video: the stimulus "
+        "length; the control condition plays neutral."
+    )
     return "\n".join(out) + "\n\n" + note + "\n"
 
 
@@ -198,12 +231,12 @@ def cmd_curve(args: argparse.Namespace) -> int:
 
 # ----- respira plot -----------------------------------------------------------------------
 def cmd_plot(args: argparse.Namespace) -> int:
-    from . import plot  # matplotlib only when plotting
+    from .. import plot  # matplotlib only when plotting
 
     _check_sampling(args)
     modes = sum((bool(args.states), args.all, args.figure1))
     if modes != 1:
-        raise CliError("plot: give STATE… or --all or --figure1 (exactly one of them)")
+        raise CliError("give STATE… or --all or --figure1 (exactly one of them)")
     out = Path(args.output)
     if args.all:
         paths = plot.plot_all(out, condition=args.condition, fps=args.fps, seconds=args.seconds)
@@ -217,118 +250,66 @@ def cmd_plot(args: argparse.Namespace) -> int:
     if args.figure1:
         plot.plot_figure1(out)
     else:
-        timelines = [curve.timeline(subject(s), args.condition, args.seconds, args.fps)
-                     for s in args.states]
+        timelines = [curve.timeline(subject(s), args.condition, args.seconds, args.fps) for s in args.states]
         plot.plot_timelines(timelines, out, control=args.with_control)
     print(out)
     return 0
 
 
-# ----- main -------------------------------------------------------------------------------
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one line, exit 2, like the other bad input
-        self.exit(EXIT_USAGE, f"{self.prog}: {message} (see {self.prog} --help)\n")
-
-
-def parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="respira", description="Real-time expression of affect through respiration: "
-                "the study's patterns, their curves and plots.")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
-    for name, summary in GROUPS.items():  # dispatched by main() before parsing; listed for --help
-        sub.add_parser(name, help=summary, add_help=False)
-
-    a = sub.add_parser("affects", help="table of neutral and the 14 states' patterns",
-                       description="The 15 patterns (neutral + 14 states, paper order) with their "
-                       "parameters as loaded from spec/affects.json and spec/study.json.")
+# ----- registration -----------------------------------------------------------------------
+def register(sub: argparse._SubParsersAction) -> None:
+    """``respira affects``, ``respira curve``, ``respira plot``."""
+    a = command(
+        sub,
+        "affects",
+        cmd_affects,
+        help="table of neutral and the 14 states' patterns",
+        description="The 15 patterns (neutral + 14 states, paper order) with their "
+        "parameters as loaded from spec/affects.json and spec/study.json.",
+    )
     a.add_argument("--format", choices=("text", "json"), default="text")
-    a.set_defaults(run=cmd_affects)
 
     def sampling(q: argparse.ArgumentParser, fps: float) -> None:
-        q.add_argument("--seconds", type=float, default=None,
-                       help="length in s (default: the study's video length; 10 for neutral and files)")
+        q.add_argument(
+            "--seconds",
+            type=float,
+            default=None,
+            help="length in s (default: the study's video length; 10 for neutral and files)",
+        )
         q.add_argument("--fps", type=float, default=fps, help=f"samples per second ({js_number(fps)})")
-        q.add_argument("--condition", choices=curve.CONDITIONS, default="expressive",
-                       help="expressive (the state's pattern) or control (neutral)")
+        q.add_argument(
+            "--condition",
+            choices=CONDITIONS,
+            default="expressive",
+            help="expressive (the state's pattern) or control (neutral)",
+        )
 
-    c = sub.add_parser("curve", help="a state's volume and target weights over time (CSV or JSON)",
-                       description="Sample a stimulus at t = i/fps: volume and morph-target weights.")
+    c = command(
+        sub,
+        "curve",
+        cmd_curve,
+        help="a state's volume and target weights over time (CSV or JSON)",
+        description="Sample a stimulus at t = i/fps: volume and morph-target weights.",
+    )
     c.add_argument("state", metavar="STATE", help="neutral, a state, or a pattern JSON file")
     sampling(c, curve.DEFAULT_FPS)
     c.add_argument("--format", choices=("csv", "json"), default="csv")
-    c.set_defaults(run=cmd_curve)
 
-    q = sub.add_parser("plot", help="plot respiratory volume over time (PNG)",
-                       description="Plot respiratory volume (%%) over time, events marked.")
+    q = command(
+        sub,
+        "plot",
+        cmd_plot,
+        extra="plot",
+        help="plot respiratory volume over time (PNG)",
+        description="Plot respiratory volume (%%) over time, events marked.",
+    )
     q.add_argument("states", metavar="STATE", nargs="*", help="neutral, states, or pattern JSON files")
-    q.add_argument("--all", action="store_true",
-                   help="one PNG per pattern (15) and all.png (small multiples) into the folder -o")
+    q.add_argument(
+        "--all",
+        action="store_true",
+        help="one PNG per pattern (15) and all.png (small multiples) into the folder -o",
+    )
     q.add_argument("--figure1", action="store_true", help="the paper's Figure 1 (linear and keyframe cycles)")
     q.add_argument("--with-control", action="store_true", help="also draw the control (neutral) curve")
     q.add_argument("-o", "--output", required=True, metavar="PATH", help="PNG file (a folder with --all)")
     sampling(q, curve.PLOT_FPS)
-    q.set_defaults(run=cmd_plot)
-    return p
-
-
-#: Command groups with their own parsers: ``respira study …``, ``respira avatar …``, ``respira view``
-#: and ``respira render``.
-GROUPS = {
-    "study": "the perception study: serve the survey, export ratings, simulate data, analyze (Table 2)",
-    "avatar": "the default virtual human: build it; add breathing targets to any rigged avatar",
-    "view": "serve the live viewer (the character breathing in each pattern) on 127.0.0.1:8000",
-    "render": "render one stimulus (a state, control or expressive) to an H.264 MP4",
-}
-
-
-def _group(name: str, argv: list[str]) -> int:
-    if name == "avatar":
-        from .avatar.cli import main as avatar
-
-        return avatar(argv)
-    if name == "view":
-        from .viewer.cli import main as view
-
-        return view(argv)
-    if name == "render" or argv[:1] in (["render"], ["verify"]):
-        from .render.cli import main as render
-
-        return render([name, *argv])
-    if argv[:1] in (["serve"], ["export"], ["placeholders"]):
-        from .survey.cli import main as survey
-
-        return survey(argv)
-    from .study.cli import main as study
-
-    return study(argv)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit code (0, or 2 for bad input)."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if argv and argv[0] in GROUPS:
-        return _group(argv[0], argv[1:])
-    try:
-        args = parser().parse_args(argv)
-    except SystemExit as done:  # --help (0) or a usage error (2), already printed
-        return done.code if isinstance(done.code, int) else EXIT_USAGE
-    try:
-        return args.run(args)
-    except BrokenPipeError:  # e.g. ``respira curve panic | head``: the reader left
-        sys.stderr.close()
-        return 0
-    except PatternError as error:
-        for line in error.problems:
-            print(f"respira: {line}" if not line.startswith("  ") else line, file=sys.stderr)
-    except json.JSONDecodeError as error:
-        print(f"respira: not valid JSON: line {error.lineno} column {error.colno}: {error.msg}",
-              file=sys.stderr)
-    except RespiraError as error:
-        print(f"respira: {error}", file=sys.stderr)
-    except OSError as error:
-        where = f"{error.filename}: " if error.filename is not None else ""
-        print(f"respira: {where}{error.strerror or error}", file=sys.stderr)
-    return EXIT_USAGE
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,4 +1,6 @@
-"""``respira study``: analyse the survey's ratings, or simulate a data set like the paper's.
+"""``respira study``: the perception study. Analyse the survey's ratings or simulate a data set
+like the paper's (the ``study`` extra); ``serve``, ``export`` and ``placeholders`` come from
+:mod:`respira.cli.survey`, ``render`` and ``verify`` from :mod:`respira.cli.render`.
 
     respira study analyze DATA.csv [-o DIR] [--test auto|paper|t|wilcoxon]
                           [--normality ks|ks-uncorrected|sw] [--alpha A] [--power P]
@@ -8,24 +10,18 @@
     respira study simulate --parameters
 
 ``analyze`` prints Table 2 (Markdown) and, with ``-o``, writes table2.md, table2.csv,
-results.csv, report.md, report.html and plots/*.png into DIR. Bad input ends with exit code 2
-and a message naming the file, line and value on stderr, never a traceback.
+results.csv, report.md, report.html and plots/*.png into DIR. Bad data gets a message naming
+the file, line and value.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
 from pathlib import Path
 
-from ..errors import RespiraError
-
-EXIT_USAGE = 2
-
-
-class CliError(RespiraError):
-    """Bad command-line input; printed as ``respira study: <message>``."""
+from . import render, survey
+from .runner import CliError, Parser, command
 
 
 def _fraction(name: str):
@@ -37,6 +33,7 @@ def _fraction(name: str):
         if not 0.0 < value < 1.0:
             raise argparse.ArgumentTypeError(f"{name} {text!r} is not between 0 and 1 (exclusive)")
         return value
+
     return parse
 
 
@@ -61,21 +58,30 @@ def _seed(text: str) -> int:
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
-    from . import data, stats, table
+    from ..study import data, stats, table
 
     out = Path(args.output) if args.output else None
     if out is not None and out.exists() and not out.is_dir():
         raise CliError(f"-o: {str(out)!r} exists and is not a folder")
     study = data.load(args.data, require_complete=args.require_complete)
-    settings = stats.Settings(test=args.test, normality=args.normality, alpha=args.alpha,
-                              n_for_r=args.wilcoxon_n, lilliefors_p=args.lilliefors_p, power=args.power)
+    settings = stats.Settings(
+        test=args.test,
+        normality=args.normality,
+        alpha=args.alpha,
+        n_for_r=args.wilcoxon_n,
+        lilliefors_p=args.lilliefors_p,
+        power=args.power,
+    )
     analysis = stats.analyze(study, settings)
     for inc in analysis.incomplete:
-        print(f"respira study: {args.data} line {inc.line}: participant {inc.participant!r} rated only the "
-              f"{inc.present} condition of {inc.state}; left out of that state's test", file=sys.stderr)
+        print(
+            f"respira study: {args.data} line {inc.line}: participant {inc.participant!r} rated only the "
+            f"{inc.present} condition of {inc.state}; left out of that state's test",
+            file=sys.stderr,
+        )
     sys.stdout.write(table.markdown(analysis))
     if out is not None:
-        from . import report
+        from ..study import report
 
         for path in report.write_outputs(analysis, out):
             print(path, file=sys.stderr)
@@ -83,7 +89,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from . import data, simulate
+    from ..study import data, simulate
 
     if args.parameters:
         if args.participants is not None:
@@ -105,86 +111,85 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one line, exit 2, like the other bad input
-        self.exit(EXIT_USAGE, f"{self.prog}: {message} (see {self.prog} --help)\n")
-
-
-#: ``respira study`` commands of other modules (respira.survey.cli, respira.render.cli).
-OTHERS = {
-    "serve": "run the online survey (anonymous, save and resume) on the rendered stimuli",
-    "export": "the survey's ratings as CSV or JSON (long format)",
-    "placeholders": "stand-in stimuli for trying the survey without rendering",
-    "render": "render the 28 stimuli (H.264 MP4), side-by-side pairs, contact sheet, volume plots",
-    "verify": "measure each rendered video from its pixels and check it against its pattern",
-}
-
-
-def parser(prog: str = "respira study") -> argparse.ArgumentParser:
-    p = _Parser(prog=prog, description="The study of the paper: analyse ratings (Table 2), simulate data.")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
-    for name, summary in OTHERS.items():  # dispatched by respira.cli before parsing; listed for --help
-        sub.add_parser(name, help=summary, add_help=False)
-
-    a = sub.add_parser("analyze", help="Table 2 from the survey's ratings CSV (+ report with -o)",
-                       description="Per state: mean (SD) per condition, normality (Lilliefors K-S, "
-                       "Shapiro-Wilk), the dependent t-test or the SPSS-like Wilcoxon signed-rank test, "
-                       "two-sided p, Holm-adjusted p, Rosenthal's r, 95 % CI of the mean difference, "
-                       "participants needed for the power target. See docs/analysis.md.")
+def register(top: argparse._SubParsersAction) -> None:
+    """``respira study analyze|simulate|serve|export|placeholders|render|verify``."""
+    p = top.add_parser(
+        "study",
+        help="the perception study: render and verify the stimuli, serve the survey, "
+        "export ratings, simulate data, analyze (Table 2)",
+        description="The study of the paper: its stimuli, the online survey, the analysis.",
+    )
+    sub = p.add_subparsers(dest="action", required=True, parser_class=Parser, metavar="COMMAND")
+    survey.register_study(sub)
+    render.register_study(sub)
+    a = command(
+        sub,
+        "analyze",
+        cmd_analyze,
+        extra="study",
+        help="Table 2 from the survey's ratings CSV (+ report with -o)",
+        description="Per state: mean (SD) per condition, normality (Lilliefors K-S, "
+        "Shapiro-Wilk), the dependent t-test or the SPSS-like Wilcoxon signed-rank test, "
+        "two-sided p, Holm-adjusted p, Rosenthal's r, 95 % CI of the mean difference, "
+        "participants needed for the power target. See docs/analysis.md.",
+    )
     a.add_argument("data", metavar="DATA.csv", help="ratings in the long format (docs/study-data.md)")
     a.add_argument("-o", "--output", metavar="DIR", help="write tables, plots and report.html here")
-    a.add_argument("--test", choices=("auto", "paper", "t", "wilcoxon"), default="auto",
-                   help="auto: t-test where both conditions pass the normality test, else Wilcoxon "
-                   "(the paper's rule; default); paper: Table 2's choice per state; t / wilcoxon: for all")
-    a.add_argument("--normality", choices=("ks", "ks-uncorrected", "sw"), default="ks",
-                   help="the normality test of --test auto: Lilliefors K-S (default), K-S without the "
-                   "Lilliefors correction (SPSS NPAR TESTS before 21.0.0.1), Shapiro-Wilk")
-    a.add_argument("--alpha", type=_fraction("--alpha"), default=0.05,
-                   help="significance level of the normality decision, the * and the power analysis (0.05)")
+    a.add_argument(
+        "--test",
+        choices=("auto", "paper", "t", "wilcoxon"),
+        default="auto",
+        help="auto: t-test where both conditions pass the normality test, else Wilcoxon "
+        "(the paper's rule; default); paper: Table 2's choice per state; t / wilcoxon: for all",
+    )
+    a.add_argument(
+        "--normality",
+        choices=("ks", "ks-uncorrected", "sw"),
+        default="ks",
+        help="the normality test of --test auto: Lilliefors K-S (default), K-S without the "
+        "Lilliefors correction (SPSS NPAR TESTS before 21.0.0.1), Shapiro-Wilk",
+    )
+    a.add_argument(
+        "--alpha",
+        type=_fraction("--alpha"),
+        default=0.05,
+        help="significance level of the normality decision, the * and the power analysis (0.05)",
+    )
     a.add_argument("--power", type=_fraction("--power"), default=0.8, help="power target (0.8)")
-    a.add_argument("--wilcoxon-n", choices=("pairs", "nonzero", "observations"), default="pairs",
-                   help="N in r = |Z|/sqrt(N): the pairs tested (default), the non-zero differences, "
-                   "or all observations (2 x pairs)")
-    a.add_argument("--lilliefors-p", choices=("approx", "table"), default="approx",
-                   help="statsmodels' Lilliefors p: Dallal-Wilkinson formula below 0.1 (SPSS-like, "
-                   "default) or its simulated table throughout")
-    a.add_argument("--require-complete", action="store_true",
-                   help="make a participant who rated only one condition of a state an error")
-    a.set_defaults(run=cmd_analyze)
+    a.add_argument(
+        "--wilcoxon-n",
+        choices=("pairs", "nonzero", "observations"),
+        default="pairs",
+        help="N in r = |Z|/sqrt(N): the pairs tested (default), the non-zero differences, "
+        "or all observations (2 x pairs)",
+    )
+    a.add_argument(
+        "--lilliefors-p",
+        choices=("approx", "table"),
+        default="approx",
+        help="statsmodels' Lilliefors p: Dallal-Wilkinson formula below 0.1 (SPSS-like, "
+        "default) or its simulated table throughout",
+    )
+    a.add_argument(
+        "--require-complete",
+        action="store_true",
+        help="make a participant who rated only one condition of a state an error",
+    )
 
-    s = sub.add_parser("simulate", help="a data set whose population effects match Table 2 (CSV)",
-                       description="Simulated ratings in the survey's long format: per state a latent "
-                       "bivariate normal, rounded and clipped to 1-10, calibrated so that the population "
-                       "means, SDs and effect sizes match the paper's Table 2. State and condition order "
-                       "are randomised per participant (column position).")
+    s = command(
+        sub,
+        "simulate",
+        cmd_simulate,
+        extra="study",
+        help="a data set whose population effects match Table 2 (CSV)",
+        description="Simulated ratings in the survey's long format: per state a latent "
+        "bivariate normal, rounded and clipped to 1-10, calibrated so that the population "
+        "means, SDs and effect sizes match the paper's Table 2. State and condition order "
+        "are randomised per participant (column position).",
+    )
     s.add_argument("--participants", type=_count, metavar="N", help="participants to simulate")
     s.add_argument("--seed", type=_seed, default=0, metavar="S", help="random seed (0)")
     s.add_argument("-o", "--output", metavar="FILE.csv", help="write here instead of stdout")
-    s.add_argument("--parameters", action="store_true",
-                   help="print the calibrated population parameters instead of data")
-    s.set_defaults(run=cmd_simulate)
-    return p
-
-
-def main(argv: Sequence[str] | None = None, prog: str = "respira study") -> int:
-    """Run ``respira study``; returns the exit code (0, or 2 for bad input)."""
-    try:
-        args = parser(prog).parse_args(argv)
-    except SystemExit as done:  # --help (0) or a usage error (2), already printed
-        return done.code if isinstance(done.code, int) else EXIT_USAGE
-    try:
-        return args.run(args)
-    except BrokenPipeError:  # e.g. ``respira study simulate --participants 9999 | head``
-        sys.stderr.close()
-        return 0
-    except RespiraError as error:  # DataError (one line per problem) and CliError
-        for line in getattr(error, "problems", None) or str(error).splitlines():
-            print(f"respira study: {line}", file=sys.stderr)
-    except OSError as error:
-        where = f"{error.filename}: " if error.filename is not None else ""
-        print(f"respira study: {where}{error.strerror or error}", file=sys.stderr)
-    return EXIT_USAGE
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    s.add_argument(
+        "--parameters", action="store_true", help="print the calibrated population parameters instead of data"
+    )

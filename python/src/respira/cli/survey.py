@@ -1,4 +1,5 @@
-"""``respira study serve`` and ``respira study export``.
+"""The survey's commands: ``respira study serve``, ``export`` and ``placeholders`` (the ``survey``
+extra).
 
     respira study serve [--db URL] [--stimuli DIR] [--host H] [--port P] [--admin-token T]
                         [--completion-url URL] [--consent FILE] [--dist DIR]
@@ -8,8 +9,7 @@
 
 ``--db`` is ``sqlite:///FILE`` (the default: ``survey.sqlite3`` next to the stimuli folder) or
 ``postgresql://USER@HOST:PORT/DB``. The admin token comes from ``--admin-token``, else from
-``$RESPIRA_ADMIN_TOKEN``, else one is made for this run and printed. Bad input ends with exit
-code 2 and a one-line message on stderr.
+``$RESPIRA_ADMIN_TOKEN``, else one is made for this run and printed.
 """
 
 from __future__ import annotations
@@ -20,23 +20,23 @@ import os
 import secrets
 import socket
 import sys
-from collections.abc import Sequence
 from pathlib import Path
 
-from .config import Config, StimuliError, default_db_url, default_dist
-from .db import DatabaseError, open_database
+from .runner import CliError, command
 
-EXIT_USAGE = 2
 DEFAULT_STIMULI = Path("out/stimuli")
 MIN_TOKEN = 16
 
 
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="respira study", description="The perception study's online survey."
+def register_study(sub: argparse._SubParsersAction) -> None:
+    """``respira study serve``, ``export`` and ``placeholders``."""
+    serve = command(
+        sub,
+        "serve",
+        run_serve,
+        extra="survey",
+        help="run the online survey (anonymous, save and resume) on the rendered stimuli",
     )
-    sub = parser.add_subparsers(dest="command", required=True)
-    serve = sub.add_parser("serve", help="run the survey's web server")
     serve.add_argument("--db", help="database URL (default: sqlite:///<stimuli>/../survey.sqlite3)")
     serve.add_argument(
         "--stimuli",
@@ -51,45 +51,53 @@ def _parser() -> argparse.ArgumentParser:
     serve.add_argument(
         "--consent", type=Path, help="an HTML file with the consent page's text (default: built in)"
     )
-    serve.add_argument("--dist", type=Path, default=None, help="the built front end (default: survey/dist)")
-    export = sub.add_parser("export", help="write the stored data (long format) without a server")
+    serve.add_argument(
+        "--dist", type=Path, default=None, help="the built front end (default: the packaged one)"
+    )
+    export = command(
+        sub,
+        "export",
+        run_export,
+        extra="survey",
+        help="the survey's ratings as CSV or JSON (long format), without a server",
+    )
     export.add_argument("--db", help="database URL (default: as for serve)")
     export.add_argument("--stimuli", type=Path, default=DEFAULT_STIMULI, help="to find the default database")
     export.add_argument("--table", choices=("ratings", "participants"), default="ratings")
     export.add_argument("--format", choices=("csv", "json"), default="csv")
     export.add_argument("-o", "--output", type=Path, help="file to write (default: stdout)")
-    ph = sub.add_parser(
-        "placeholders", help="write 28 placeholder videos (to try the survey without the renderer)"
+    ph = command(
+        sub,
+        "placeholders",
+        run_placeholders,
+        extra="survey",
+        help="stand-in stimuli: 28 placeholder videos (to try the survey without the renderer)",
     )
     ph.add_argument("folder", type=Path)
     ph.add_argument("--seconds", type=float, default=3.0, help="length of each video (default: 3)")
-    return parser
 
 
-def _fail(message: str) -> int:
-    print(f"respira study: {message}", file=sys.stderr)
-    return EXIT_USAGE
-
-
-def serve(args: argparse.Namespace) -> int:
+def run_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
-    from .server import create_app
+    from ..survey.config import Config, StimuliError, default_db_url, default_dist
+    from ..survey.db import DatabaseError
+    from ..survey.server import create_app
 
     token = args.admin_token or os.environ.get("RESPIRA_ADMIN_TOKEN")
     generated = token is None
     if generated:
         token = secrets.token_urlsafe(24)
     elif len(token) < MIN_TOKEN:
-        return _fail(f"the admin token must have at least {MIN_TOKEN} characters")
+        raise CliError(f"the admin token must have at least {MIN_TOKEN} characters")
     if not 0 <= args.port <= 65535:
-        return _fail(f"--port {args.port} is not a port number (0–65535)")
+        raise CliError(f"--port {args.port} is not a port number (0–65535)")
     consent = None
     if args.consent is not None:
         try:
             consent = args.consent.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as error:
-            return _fail(f"--consent {args.consent}: {getattr(error, 'strerror', None) or error}")
+            raise CliError(f"--consent {args.consent}: {getattr(error, 'strerror', None) or error}") from None
     config = Config(
         db_url=args.db or default_db_url(args.stimuli),
         stimuli_dir=args.stimuli,
@@ -102,7 +110,7 @@ def serve(args: argparse.Namespace) -> int:
         app = create_app(config)
         app.survey.open()
     except (StimuliError, DatabaseError) as error:
-        return _fail(str(error))
+        raise CliError(str(error)) from None
     if not (config.dist_dir / "index.html").is_file():
         print(
             f"respira study: warning: the front end is not built ({config.dist_dir}/index.html is "
@@ -117,7 +125,7 @@ def serve(args: argparse.Namespace) -> int:
         sock.listen(2048)
     except OSError as error:
         app.survey.close()
-        return _fail(f"cannot listen on {args.host}:{args.port}: {error.strerror or error}")
+        raise CliError(f"cannot listen on {args.host}:{args.port}: {error.strerror or error}") from None
     host, port = sock.getsockname()[:2]
     shown = f"[{host}]" if ":" in host else host
     print(
@@ -151,14 +159,16 @@ def serve(args: argparse.Namespace) -> int:
     return 0
 
 
-def export(args: argparse.Namespace) -> int:
-    from . import store
-    from .server import to_csv
+def run_export(args: argparse.Namespace) -> int:
+    from ..survey import store
+    from ..survey.config import default_db_url
+    from ..survey.db import DatabaseError, open_database
+    from ..survey.server import to_csv
 
     try:
         db = open_database(args.db or default_db_url(args.stimuli))
     except DatabaseError as error:
-        return _fail(str(error))
+        raise CliError(str(error)) from None
     try:
         if args.table == "ratings":
             rows, columns = db.run(store.rating_rows), store.RATING_COLUMNS
@@ -174,25 +184,13 @@ def export(args: argparse.Namespace) -> int:
     return 0
 
 
-def placeholders(args: argparse.Namespace) -> int:
-    from .placeholders import make_stimuli
+def run_placeholders(args: argparse.Namespace) -> int:
+    from ..survey.placeholders import make_stimuli
 
     if not 0.1 <= args.seconds <= 60:
-        return _fail(f"--seconds {args.seconds} is not from 0.1 to 60")
+        raise CliError(f"--seconds {args.seconds} is not from 0.1 to 60")
     make_stimuli(args.folder, args.seconds)
     print(
         f"respira study: wrote 28 placeholder videos of {args.seconds:g} s to {args.folder}", file=sys.stderr
     )
     return 0
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``argv`` without the program name: ``["serve", "--db", …]``. Returns the exit code."""
-    try:
-        args = _parser().parse_args(list(sys.argv[1:] if argv is None else argv))
-    except SystemExit as exit_:
-        return int(exit_.code or 0)
-    try:
-        return {"serve": serve, "export": export, "placeholders": placeholders}[args.command](args)
-    except OSError as error:
-        return _fail(str(error))

@@ -1,11 +1,10 @@
-"""``respira view``: serve the live viewer and its render mode.
+"""``respira view``: serve the live viewer and its render mode (the core alone: no extra).
 
     respira view [--host 127.0.0.1] [--port 8000] [--dist DIR] [--avatar GLB] [--models DIR] [--log]
 
-Serves the built app (``viewer/dist``; build it with ``npm run build -w viewer`` — ``make demo``
-does) and the cached default avatar (``respira avatar path``; ``respira avatar build`` makes it)
-at ``/avatar/respira-default.glb``, and prints the address. It builds nothing. Bad input (no
-built app, a port in use) ends with exit code 2 and a one-line message on stderr.
+Serves the built app (inside an installed package, or the repository's ``viewer/dist``, built by
+``make setup``) and the cached default avatar (``respira avatar path``; ``respira avatar build``
+makes it) at ``/avatar/respira-default.glb``, and prints the address. It builds nothing.
 """
 
 from __future__ import annotations
@@ -13,22 +12,22 @@ from __future__ import annotations
 import argparse
 import errno
 import sys
-from collections.abc import Sequence
 from pathlib import Path
 
-from .server import AVATAR_ROUTE, ViewerServer, default_dist
-
-EXIT_USAGE = 2
+from .runner import CliError, command
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="respira view",
+def register(sub: argparse._SubParsersAction) -> None:
+    p = command(
+        sub,
+        "view",
+        run,
+        help="serve the live viewer (the character breathing in each pattern) on 127.0.0.1:8000",
         description="Serve the live viewer (and its render mode, /?mode=render) with the default avatar.",
     )
     p.add_argument("--host", default="127.0.0.1", help="address to listen on (default: 127.0.0.1)")
     p.add_argument("--port", type=int, default=8000, help="port (default: 8000; 0: any free port)")
-    p.add_argument("--dist", type=Path, default=None, help="the built app (default: viewer/dist)")
+    p.add_argument("--dist", type=Path, default=None, help="the built app (default: the packaged one)")
     p.add_argument(
         "--avatar",
         type=Path,
@@ -39,32 +38,23 @@ def _parser() -> argparse.ArgumentParser:
         "--models", type=Path, default=None, help="a folder served under /models/ (open /?model=/models/FILE)"
     )
     p.add_argument("--log", action="store_true", help="log every request on stderr")
-    return p
 
 
-def _default_avatar() -> Path:
-    from respira.avatar.build import default_path
+def run(args: argparse.Namespace) -> int:
+    from ..avatar.fetch import default_avatar_path
+    from ..viewer.server import AVATAR_ROUTE, ViewerServer, default_dist
 
-    return default_path()
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
     dist = args.dist or default_dist()
     if not (dist / "index.html").is_file():
-        print(
-            f"respira view: the viewer is not built ({dist}/index.html is missing): run "
-            "`npm ci && npm run build -w js && npm run build -w viewer` (or `make demo`)",
-            file=sys.stderr,
+        raise CliError(
+            f"the viewer is not built ({dist}/index.html is missing): run "
+            "`npm ci && npm run build -w js && npm run build -w viewer` (or `make demo`)"
         )
-        return EXIT_USAGE
     if args.models is not None and not args.models.is_dir():
-        print(f"respira view: --models: {args.models} is not a folder", file=sys.stderr)
-        return EXIT_USAGE
+        raise CliError(f"--models: {args.models} is not a folder")
     if not 0 <= args.port <= 65535:
-        print(f"respira view: --port: {args.port} is not in [0, 65535]", file=sys.stderr)
-        return EXIT_USAGE
-    avatar = args.avatar or _default_avatar()
+        raise CliError(f"--port: {args.port} is not in [0, 65535]")
+    avatar = args.avatar or default_avatar_path()
     if not avatar.is_file():
         print(
             f"respira view: warning: no avatar at {avatar} (the page will say so): build it with "
@@ -79,8 +69,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             if error.errno == errno.EADDRINUSE
             else error.strerror or str(error)
         )
-        print(f"respira view: cannot listen on {args.host}:{args.port}: {why}", file=sys.stderr)
-        return EXIT_USAGE
+        raise CliError(f"cannot listen on {args.host}:{args.port}: {why}") from None
     print(
         f"Respira viewer on {server.url}  (render mode: {server.url}?mode=render; "
         f"avatar: {AVATAR_ROUTE}; Ctrl-C to stop)",

@@ -21,12 +21,12 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from . import curve
-from .breather import Breather
-from .errors import js_number
-from .events import INSPIRATION_ONSET, INSPIRATION_PEAK
-from .library import STATES, gestures, neutral, state
-from .pattern import INFINITE, Layer, Pattern
+from ..breather import Breather
+from ..errors import js_number
+from ..events import INSPIRATION_ONSET, INSPIRATION_PEAK
+from ..library import STATES, gestures, neutral, state
+from ..pattern import INFINITE, Layer, Pattern
+from ..timeline import stimulus
 
 DPI = 100
 SINGLE_SIZE = (11.0, 4.8)  # inches: 1100 × 480 px
@@ -49,40 +49,70 @@ def _save(fig: Figure, path: Path) -> Path:
     return path
 
 
-def _ylim(timelines: Sequence[curve.Timeline]) -> float:
+def _ylim(timelines: Sequence[stimulus.Timeline]) -> float:
     top = max(float(tl.volume.max()) for tl in timelines) * 100.0
     return max(50.0, math.ceil((top + 8.0) / 10.0) * 10.0)
 
 
-def _at(tl: curve.Timeline, times: Sequence[float]) -> np.ndarray:
+def _at(tl: stimulus.Timeline, times: Sequence[float]) -> np.ndarray:
     return np.interp(times, tl.t, tl.volume) * 100.0
 
 
-def _draw(ax, tl: curve.Timeline, color: str, label: str, *, marks: bool = True,
-          changes: bool = True, names: bool = False, lw: float = 2.0, marker_size: float = 7.5) -> None:
+def _draw(
+    ax,
+    tl: stimulus.Timeline,
+    color: str,
+    label: str,
+    *,
+    marks: bool = True,
+    changes: bool = True,
+    names: bool = False,
+    lw: float = 2.0,
+    marker_size: float = 7.5,
+) -> None:
     """One stimulus: its curve, inspiration onsets (▲) and peaks (▼), layer changes (dotted)
     and the eliciting event (red dashed)."""
     ax.plot(tl.t, tl.volume * 100.0, color=color, lw=lw, label=label, zorder=3, solid_joinstyle="miter")
     if marks:
         for kind, marker in ((INSPIRATION_ONSET, "^"), (INSPIRATION_PEAK, "v")):
             times = [e.time for e in tl.events if e.type == kind]
-            ax.plot(times, _at(tl, times), ls="none", marker=marker, ms=marker_size, color=color,
-                    mec="white", mew=0.8, zorder=4)
+            ax.plot(
+                times,
+                _at(tl, times),
+                ls="none",
+                marker=marker,
+                ms=marker_size,
+                color=color,
+                mec="white",
+                mew=0.8,
+                zorder=4,
+            )
     if changes:
         top = ax.get_ylim()[1]
         for time, text in change_labels(tl):
             ax.axvline(time, color=color, lw=0.9, ls=":", zorder=2)
             if names:
-                ax.annotate(text, (time, top), xytext=(3, -3), textcoords="offset points",
-                            ha="left", va="top", fontsize=8.5, color=color, rotation=90)
+                ax.annotate(
+                    text,
+                    (time, top),
+                    xytext=(3, -3),
+                    textcoords="offset points",
+                    ha="left",
+                    va="top",
+                    fontsize=8.5,
+                    color=color,
+                    rotation=90,
+                )
     if tl.event_time is not None:
         ax.axvline(tl.event_time, color=EVENT_COLOR, lw=1.6, ls="--", zorder=2)
 
 
 def _legend_proxies(has_event: bool, has_changes: bool, has_control: bool) -> list[Line2D]:
     k = "0.2"
-    items = [Line2D([], [], ls="none", marker="^", color=k, mec="white", label="inspiration onset"),
-             Line2D([], [], ls="none", marker="v", color=k, mec="white", label="inspiration peak")]
+    items = [
+        Line2D([], [], ls="none", marker="^", color=k, mec="white", label="inspiration onset"),
+        Line2D([], [], ls="none", marker="v", color=k, mec="white", label="inspiration peak"),
+    ]
     if has_changes:
         items.append(Line2D([], [], color=k, lw=0.9, ls=":", label="layer change"))
     if has_event:
@@ -132,7 +162,7 @@ def describe_layer(layer: Layer) -> str:
     return text
 
 
-def change_labels(tl: curve.Timeline) -> list[tuple[float, str]]:
+def change_labels(tl: stimulus.Timeline) -> list[tuple[float, str]]:
     """(time, label) of each change of the playing layer after t = 0. Layers play in order and
     a change is a push or a pop, so the k-th change after the start of a pattern is its layer k
     (the name confirms it); the label then says what that layer does."""
@@ -154,7 +184,7 @@ def change_labels(tl: curve.Timeline) -> list[tuple[float, str]]:
     return out
 
 
-def _label(tl: curve.Timeline) -> str:
+def _label(tl: stimulus.Timeline) -> str:
     name = tl.name if tl.condition == "expressive" else f"{tl.name} (control)"
     text = describe(tl.pattern)
     if tl.event is not None and tl.event_time is not None:
@@ -162,7 +192,7 @@ def _label(tl: curve.Timeline) -> str:
     return f"{name}: {text}" if text else name
 
 
-def _title(tl: curve.Timeline) -> str:
+def _title(tl: stimulus.Timeline) -> str:
     if tl.name == "neutral" and tl.duration is None:
         return "neutral (quiet breathing: the control condition of every state)"
     video = f", {js_number(tl.duration)} s video" if tl.duration else ""
@@ -170,7 +200,7 @@ def _title(tl: curve.Timeline) -> str:
     return f"{tl.name} ({tl.condition} condition{video}{event})"
 
 
-def _paper(tl: curve.Timeline) -> str:
+def _paper(tl: stimulus.Timeline) -> str:
     if tl.name not in STATES or tl.duration is None:
         return ""
     if tl.condition == "control":
@@ -178,8 +208,13 @@ def _paper(tl: curve.Timeline) -> str:
     return state(tl.name).paper
 
 
-def plot_timelines(timelines: Sequence[curve.Timeline], path: str | Path, *, control: bool = False,
-                   title: str | None = None) -> Path:
+def plot_timelines(
+    timelines: Sequence[stimulus.Timeline],
+    path: str | Path,
+    *,
+    control: bool = False,
+    title: str | None = None,
+) -> Path:
     """Respiratory volume (%) over time, one line per timeline; writes a PNG and returns its path.
 
     control: also draw each state's control (neutral) curve, grey dashed.
@@ -195,22 +230,31 @@ def plot_timelines(timelines: Sequence[curve.Timeline], path: str | Path, *, con
     for i, tl in enumerate(timelines):
         color = f"C{i % 10}"
         if control and tl.condition == "expressive" and tl.name != "neutral" and tl.duration is not None:
-            ctl = curve.timeline(tl.name, "control", tl.seconds, tl.fps)
+            ctl = stimulus.timeline(tl.name, "control", tl.seconds, tl.fps)
             ax.plot(ctl.t, ctl.volume * 100.0, zorder=2, **CONTROL_STYLE)
             drawn_control = True
         _draw(ax, tl, color, _label(tl), names=single)
     has_changes = any(c.time > 0 for tl in timelines for c in tl.changes())
     has_event = any(tl.event_time is not None for tl in timelines)
-    fig.legend(handles=ax.get_legend_handles_labels()[0], loc="outside lower left", frameon=False,
-               fontsize=9.5)
+    fig.legend(
+        handles=ax.get_legend_handles_labels()[0], loc="outside lower left", frameon=False, fontsize=9.5
+    )
     proxies = _legend_proxies(has_event, has_changes, drawn_control)
-    fig.legend(handles=proxies, loc="outside lower right", ncols=math.ceil(len(proxies) / 2),
-               frameon=False, fontsize=9)
+    fig.legend(
+        handles=proxies,
+        loc="outside lower right",
+        ncols=math.ceil(len(proxies) / 2),
+        frameon=False,
+        fontsize=9,
+    )
     ax.set_xlabel("time (s)")
     ax.set_ylabel("respiratory volume (% of maximum)")
     if title is None:
-        title = (_title(timelines[0]) if single else
-                 "Respiratory volume: " + ", ".join(tl.name for tl in timelines))
+        title = (
+            _title(timelines[0])
+            if single
+            else "Respiratory volume: " + ", ".join(tl.name for tl in timelines)
+        )
     fig.suptitle(title, x=0.01, ha="left", fontsize=13)
     paper = _paper(timelines[0]) if single else ""
     if paper:
@@ -218,8 +262,13 @@ def plot_timelines(timelines: Sequence[curve.Timeline], path: str | Path, *, con
     return _save(fig, Path(path))
 
 
-def plot_all(folder: str | Path, *, condition: str = "expressive", fps: float = curve.PLOT_FPS,
-             seconds: float | None = None) -> list[Path]:
+def plot_all(
+    folder: str | Path,
+    *,
+    condition: str = "expressive",
+    fps: float = stimulus.PLOT_FPS,
+    seconds: float | None = None,
+) -> list[Path]:
     """``<name>.png`` for neutral and each of the 14 states (with the control curve for
     reference), then ``all.png``: small multiples on a common time axis, the part after each
     video's end shaded. Returns the 16 paths written."""
@@ -227,25 +276,30 @@ def plot_all(folder: str | Path, *, condition: str = "expressive", fps: float = 
     folder.mkdir(parents=True, exist_ok=True)
     written = []
     for name in NAMES:
-        tl = curve.timeline(name, condition, seconds, fps)
+        tl = stimulus.timeline(name, condition, seconds, fps)
         written.append(plot_timelines([tl], folder / f"{name}.png", control=condition == "expressive"))
     written.append(plot_grid(folder / "all.png", condition=condition, fps=fps, seconds=seconds))
     return written
 
 
-def plot_grid(path: str | Path, *, condition: str = "expressive", fps: float = curve.PLOT_FPS,
-              seconds: float | None = None) -> Path:
+def plot_grid(
+    path: str | Path,
+    *,
+    condition: str = "expressive",
+    fps: float = stimulus.PLOT_FPS,
+    seconds: float | None = None,
+) -> Path:
     """The 15 patterns as small multiples (5 rows × 3 columns), one time axis for all."""
-    durations = [curve.timeline(n, condition, seconds, 1.0).seconds for n in NAMES]
+    durations = [stimulus.timeline(n, condition, seconds, 1.0).seconds for n in NAMES]
     span = seconds if seconds is not None else max(durations)
-    timelines = [curve.timeline(n, condition, span, fps) for n in NAMES]
+    timelines = [stimulus.timeline(n, condition, span, fps) for n in NAMES]
     fig = _figure(ALL_SIZE)
     axes = fig.subplots(5, 3, sharex=True, sharey=True)
     ylim = _ylim(timelines)
     for ax, tl, video in zip(axes.flat, timelines, durations, strict=True):
         _style(ax, span, ylim)
         if condition == "expressive" and tl.name != "neutral":
-            ctl = curve.timeline(tl.name, "control", span, fps)
+            ctl = stimulus.timeline(tl.name, "control", span, fps)
             ax.plot(ctl.t, ctl.volume * 100.0, zorder=2, **{**CONTROL_STYLE, "lw": 1.0})
         _draw(ax, tl, "C0", tl.name, lw=1.6, marker_size=4.0)
         if tl.duration is not None and video < span:
@@ -261,8 +315,9 @@ def plot_grid(path: str | Path, *, condition: str = "expressive", fps: float = c
     handles = [Line2D([], [], color="C0", lw=1.6, label=f"{condition} condition")]
     handles += _legend_proxies(True, True, condition == "expressive")
     fig.legend(handles=handles, loc="outside lower center", ncols=len(handles), frameon=False, fontsize=10)
-    fig.suptitle("Respiratory volume of neutral and the 14 states of the study (de Melo et al. 2010)",
-                 fontsize=14)
+    fig.suptitle(
+        "Respiratory volume of neutral and the 14 states of the study (de Melo et al. 2010)", fontsize=14
+    )
     return _save(fig, Path(path))
 
 
@@ -328,11 +383,31 @@ def plot_figure1(path: str | Path) -> Path:
         ax.set_xlim(-0.04 * end, end * 1.04)
         ax.plot(t, v * 100.0, color="C0", lw=2.4, zorder=3, label="respiratory volume")
         given = _given(layer)
-        ax.plot(kt[given], kv[given] * 100.0, ls="none", marker="o", ms=7.5, color="C0", mec="white",
-                mew=1.2, zorder=4, label="keyframes" if layer.cycle.kind == "keyframe" else "cycle knots")
+        ax.plot(
+            kt[given],
+            kv[given] * 100.0,
+            ls="none",
+            marker="o",
+            ms=7.5,
+            color="C0",
+            mec="white",
+            mew=1.2,
+            zorder=4,
+            label="keyframes" if layer.cycle.kind == "keyframe" else "cycle knots",
+        )
         if not given.all():
-            ax.plot(kt[~given], kv[~given] * 100.0, ls="none", marker="o", ms=7, color="white", mec="C0",
-                    mew=1.6, zorder=4, label="end of the pause")
+            ax.plot(
+                kt[~given],
+                kv[~given] * 100.0,
+                ls="none",
+                marker="o",
+                ms=7,
+                color="white",
+                mec="C0",
+                mew=1.6,
+                zorder=4,
+                label="end of the pause",
+            )
         ax.set_title(title, loc="left", fontsize=11.5)
         ax.set_xlabel("time (s)")
         peak_at = kt[layer.cycle.peak_index]
@@ -344,8 +419,12 @@ def plot_figure1(path: str | Path) -> Path:
         _bracket(ax, peak_at + pause, end, hi * 100 + 9.0, "expiration")
         ax.legend(loc="lower center", frameon=False, fontsize=9)
     axes[0].set_ylabel("RV%")
-    fig.suptitle("Figure 1. Two respiration cycles, drawn by the engine. \"RV%\": respiratory volume "
-                 "percentage.", x=0.01, ha="left", fontsize=12)
+    fig.suptitle(
+        'Figure 1. Two respiration cycles, drawn by the engine. "RV%": respiratory volume percentage.',
+        x=0.01,
+        ha="left",
+        fontsize=12,
+    )
     return _save(fig, Path(path))
 
 
@@ -363,6 +442,10 @@ def _given(layer: Layer) -> np.ndarray:
 
 
 def _bracket(ax, x0: float, x1: float, y: float, text: str) -> None:
-    ax.annotate("", (x0, y), (x1, y), arrowprops={"arrowstyle": "<->", "color": "0.35", "lw": 1.0,
-                                                  "shrinkA": 0, "shrinkB": 0})
+    ax.annotate(
+        "",
+        (x0, y),
+        (x1, y),
+        arrowprops={"arrowstyle": "<->", "color": "0.35", "lw": 1.0, "shrinkA": 0, "shrinkB": 0},
+    )
     ax.text((x0 + x1) / 2.0, y + 0.8, text, ha="center", va="bottom", fontsize=9, color="0.25")

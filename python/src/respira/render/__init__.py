@@ -1,6 +1,6 @@
 """The offline renderer: the study's stimuli as H.264 MP4s, and their verification.
 
-    from respira.render import Job, Renderer, render_one, render_study, verify_folder
+    from respira.render import Job, RenderSession, render_one, render_study, verify_folder
 
 - :mod:`.browser` finds and launches Chromium (headless, SwiftShader WebGL) via Playwright;
 - :mod:`.server` serves the viewer's page and the avatar, and receives captured frames;
@@ -9,18 +9,38 @@
 - :mod:`.render` checks the inputs and renders jobs in one or more pages at once;
 - :mod:`.study` renders the 28 stimuli with side-by-side pairs, a contact sheet and plots;
 - :mod:`.verify` measures each video from its pixels and checks it against its pattern;
-- :mod:`.cli` is ``respira render`` and ``respira study render|verify``.
+- :mod:`.progress` prints a render's progress; the commands are in :mod:`respira.cli.render`.
 
-See docs/rendering.md.
+See docs/rendering.md. The ``render`` extra (Playwright, imageio-ffmpeg, Pillow, scipy, matplotlib)
+is imported on first use.
 """
 
-from .errors import BrowserNotFound, DiskSpaceError, EncodeError, PageError, RenderError, ViewerNotFound
-from .render import DEFAULT_FPS, DEFAULT_SIZE, Job, Rendered, Renderer, parse_size, render_one
-from .study import render_study
-from .verify import verify_folder
+from __future__ import annotations
 
-__all__ = [
-    "DEFAULT_FPS", "DEFAULT_SIZE", "BrowserNotFound", "DiskSpaceError", "EncodeError", "Job", "PageError",
-    "RenderError", "Rendered", "Renderer", "ViewerNotFound", "parse_size", "render_one", "render_study",
-    "verify_folder",
-]
+import importlib
+
+_EXPORTS = {
+    "BrowserNotFound": "errors",
+    "DiskSpaceError": "errors",
+    "EncodeError": "errors",
+    "PageError": "errors",
+    "RenderError": "errors",
+    "ViewerNotFound": "errors",
+    "DEFAULT_FPS": "render",
+    "DEFAULT_SIZE": "render",
+    "Job": "render",
+    "Rendered": "render",
+    "RenderSession": "render",
+    "parse_size": "render",
+    "render_one": "render",
+    "render_study": "study",
+    "verify_folder": "verify",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,5 +1,7 @@
+"""``python -m respira.render …``: the same as ``respira study render|verify …`` (see :mod:`respira.cli`)."""
+
 import sys
 
-from .cli import main
+from ..cli import main
 
-sys.exit(main())
+raise SystemExit(main(["study", *sys.argv[1:]]))

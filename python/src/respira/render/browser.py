@@ -170,8 +170,12 @@ class Browser:
             # headless=True also makes Playwright pass its own --headless; ARGS repeat it as
             # --headless=new (the only headless mode of current Chromium builds)
             context = pw.chromium.launch_persistent_context(
-                profile, executable_path=str(executable), headless=True, args=[*ARGS, *GL[gl][0]],
-                viewport={"width": 640, "height": 480}, device_scale_factor=1,
+                profile,
+                executable_path=str(executable),
+                headless=True,
+                args=[*ARGS, *GL[gl][0]],
+                viewport={"width": 640, "height": 480},
+                device_scale_factor=1,
                 timeout=LAUNCH_TIMEOUT_MS,
             )
         except PlaywrightError as error:
@@ -201,8 +205,12 @@ class Browser:
         if not renderer:
             raise RenderError(f"chromium {self.executable} has no WebGL 2 (with --gl {self.gl})")
         if GL[self.gl][1].lower() not in renderer.lower():
-            fix = (" (install Mesa's EGL: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri), or "
-                   "render with --gl swiftshader" if self.gl == "llvmpipe" else "")
+            fix = (
+                " (install Mesa's EGL: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri), or "
+                "render with --gl swiftshader"
+                if self.gl == "llvmpipe"
+                else ""
+            )
             raise RenderError(f"chromium's WebGL is {renderer!r}, not {self.gl}{fix}")
         return renderer
 
@@ -237,8 +245,10 @@ def page_errors(page) -> list[str]:
     """Collect uncaught page exceptions and console errors of ``page`` into a list."""
     errors: list[str] = []
     page.on("pageerror", lambda error: errors.append(f"page error: {error}"))
-    page.on("console", lambda msg: errors.append(f"console.{msg.type}: {msg.text}")
-            if msg.type == "error" else None)
+    page.on(
+        "console",
+        lambda msg: errors.append(f"console.{msg.type}: {msg.text}") if msg.type == "error" else None,
+    )
     page.on("crash", lambda *_: errors.append("the page crashed"))
     return errors
 

@@ -142,17 +142,26 @@ class RenderPage:
             label = f"{options.get('state')} ({options.get('condition')})"
             raise_page_error(f"staging {label}", error, self.errors)
         event = None if info["eventTime"] is None else float(info["eventTime"])
-        staged = Staged(float(info["duration"]), event, int(info["frames"]), int(info["width"]),
-                        int(info["height"]))
+        staged = Staged(
+            float(info["duration"]), event, int(info["frames"]), int(info["width"]), int(info["height"])
+        )
         if (staged.width, staged.height) != (options["width"], options["height"]):
-            raise PageError(f"the viewer's canvas is {staged.width}x{staged.height}, "
-                            f"not the {options['width']}x{options['height']} asked for")
+            raise PageError(
+                f"the viewer's canvas is {staged.width}x{staged.height}, "
+                f"not the {options['width']}x{options['height']} asked for"
+            )
         if staged.frames < 1:
             raise PageError(f"the viewer staged {staged.frames} frames")
         return staged
 
-    def start(self, staged: Staged, fps: float, consume: Callable[[int, bytes], None],
-              first: int = 0, count: int | None = None) -> Capture:
+    def start(
+        self,
+        staged: Staged,
+        fps: float,
+        consume: Callable[[int, bytes], None],
+        first: int = 0,
+        count: int | None = None,
+    ) -> Capture:
         """Start rendering frames ``first … first+count−1`` (in the page, without waiting); each
         frame is handed to ``consume(i, yuv420p_bytes)`` in order, from a server thread."""
         if count is None:
@@ -163,15 +172,31 @@ class RenderPage:
         sink = FrameSink(count, size, lambda i, data: consume(first + i, data))
         url = self.server.open_sink(sink)  # the sink counts from 0, the page from `first`
         try:
-            self.page.evaluate(LOOP_JS, {"job": sink.token, "url": url, "first": first, "count": count,
-                                         "fps": fps, "inFlight": IN_FLIGHT, "bytes": size})
+            self.page.evaluate(
+                LOOP_JS,
+                {
+                    "job": sink.token,
+                    "url": url,
+                    "first": first,
+                    "count": count,
+                    "fps": fps,
+                    "inFlight": IN_FLIGHT,
+                    "bytes": size,
+                },
+            )
         except Exception as error:  # noqa: BLE001
             self.server.close_sink(sink)
             raise_page_error("starting the capture", error, self.errors)
         return Capture(self, sink, count)
 
-    def capture(self, staged: Staged, fps: float, consume: Callable[[int, bytes], None],
-                first: int = 0, count: int | None = None) -> int:
+    def capture(
+        self,
+        staged: Staged,
+        fps: float,
+        consume: Callable[[int, bytes], None],
+        first: int = 0,
+        count: int | None = None,
+    ) -> int:
         """:meth:`start`, then wait until every frame has been consumed."""
         return self.start(staged, fps, consume, first, count).wait()
 
@@ -212,8 +237,9 @@ class Capture:
             if job["error"]:
                 if sink.error is not None:
                     raise _unwrap(sink.error)
-                raise PageError(f"capturing frames: {job['error']}"
-                                + (f" ({page.errors[0]})" if page.errors else ""))
+                raise PageError(
+                    f"capturing frames: {job['error']}" + (f" ({page.errors[0]})" if page.errors else "")
+                )
             complete = complete or sink.done.is_set()  # the last frame may have come meanwhile
             if complete and job["done"]:
                 self.finished = True
@@ -226,8 +252,10 @@ class Capture:
             if progress != self._last:
                 self._last, self._last_change = progress, now
             elif now - self._last_change > stall_timeout:
-                raise PageError(f"capturing frames: no progress for {stall_timeout:.0f} s "
-                                f"(at frame {sink.next} of {self.count})")
+                raise PageError(
+                    f"capturing frames: no progress for {stall_timeout:.0f} s "
+                    f"(at frame {sink.next} of {self.count})"
+                )
             return False
         except BaseException:
             sink.fail(RenderError("capture abandoned"))

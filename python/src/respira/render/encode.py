@@ -40,8 +40,7 @@ MARGIN_BYTES = 64 * 1024 * 1024
 #: measured on the breathing signal, 14 % of its range at CRF 18 with the defaults, 2 % here.
 #: So: CRF 12, no B-frames, I-frames at the P-frames' quantiser, no adaptive quantisation, no
 #: early skips, no dead zones — every frame keeps the chest's motion. About 0.6 Mbit/s at 480×360.
-X264 = ["-bf", "0", "-x264-params",
-        "ipratio=1.0:aq-mode=0:no-fast-pskip=1:deadzone-inter=0:deadzone-intra=0"]
+X264 = ["-bf", "0", "-x264-params", "ipratio=1.0:aq-mode=0:no-fast-pskip=1:deadzone-inter=0:deadzone-intra=0"]
 
 
 def ffmpeg_exe() -> str:
@@ -95,8 +94,9 @@ def prepare_output(path: str | os.PathLike) -> Path:
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as error:
-        raise RenderError(f"output: cannot create the folder {str(path.parent)!r} "
-                          f"({error.strerror})") from None
+        raise RenderError(
+            f"output: cannot create the folder {str(path.parent)!r} ({error.strerror})"
+        ) from None
     if not os.access(path.parent, os.W_OK):
         raise RenderError(f"output: the folder {str(path.parent)!r} is not writable")
     return path
@@ -114,9 +114,19 @@ class Encoder:
     threads: libx264 threads (0: ffmpeg's choice).
     """
 
-    def __init__(self, path: str | os.PathLike, width: int, height: int, fps: float, *,
-                 pix_fmt: str = "rgba", flip: bool = False, threads: int = 0, crf: int = CRF,
-                 preset: str = PRESET):
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        width: int,
+        height: int,
+        fps: float,
+        *,
+        pix_fmt: str = "rgba",
+        flip: bool = False,
+        threads: int = 0,
+        crf: int = CRF,
+        preset: str = PRESET,
+    ):
         if pix_fmt not in PIX_FMTS:
             raise EncodeError(f"pix_fmt: {pix_fmt!r} is not one of {', '.join(PIX_FMTS)}")
         if pix_fmt == "yuv420p" and (int(width) % 2 or int(height) % 2):
@@ -130,21 +140,62 @@ class Encoder:
         if pix_fmt == "rgba":
             filters = (["vflip"] if flip else []) + [
                 "scale=out_color_matrix=bt709:out_range=tv:flags=bicubic+accurate_rnd+full_chroma_int",
-                "format=yuv420p", TAGS,
+                "format=yuv420p",
+                TAGS,
             ]
         else:
             filters = [TAGS]
         gop = max(1, round(2 * self.fps))  # a keyframe every 2 s
         self.args = [
-            ffmpeg_exe(), "-hide_banner", "-loglevel", "error", "-y",
-            "-f", "rawvideo", "-pix_fmt", pix_fmt, "-s", f"{self.width}x{self.height}",
-            "-framerate", _rate(self.fps), "-i", "pipe:0",
-            "-vf", ",".join(filters),
-            "-c:v", "libx264", "-preset", preset, "-crf", str(crf), "-g", str(gop), *X264,
-            "-pix_fmt", "yuv420p", "-threads", str(int(threads)),
-            "-colorspace", "bt709", "-color_primaries", "bt709", "-color_trc", "bt709",
-            "-color_range", "tv", "-movflags", "+faststart", "-map_metadata", "-1",
-            "-fflags", "+bitexact", "-flags:v", "+bitexact", "-f", "mp4", str(self.partial),
+            ffmpeg_exe(),
+            "-hide_banner",
+            "-loglevel",
+            "error",
+            "-y",
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            pix_fmt,
+            "-s",
+            f"{self.width}x{self.height}",
+            "-framerate",
+            _rate(self.fps),
+            "-i",
+            "pipe:0",
+            "-vf",
+            ",".join(filters),
+            "-c:v",
+            "libx264",
+            "-preset",
+            preset,
+            "-crf",
+            str(crf),
+            "-g",
+            str(gop),
+            *X264,
+            "-pix_fmt",
+            "yuv420p",
+            "-threads",
+            str(int(threads)),
+            "-colorspace",
+            "bt709",
+            "-color_primaries",
+            "bt709",
+            "-color_trc",
+            "bt709",
+            "-color_range",
+            "tv",
+            "-movflags",
+            "+faststart",
+            "-map_metadata",
+            "-1",
+            "-fflags",
+            "+bitexact",
+            "-flags:v",
+            "+bitexact",
+            "-f",
+            "mp4",
+            str(self.partial),
         ]
         self._log: deque[bytes] = deque(maxlen=40)
         self._proc: subprocess.Popen | None = None
@@ -153,8 +204,9 @@ class Encoder:
 
     def start(self) -> Encoder:
         try:
-            self._proc = subprocess.Popen(self.args, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                                          stderr=subprocess.PIPE, bufsize=0)
+            self._proc = subprocess.Popen(
+                self.args, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, bufsize=0
+            )
         except OSError as error:
             raise EncodeError(f"ffmpeg did not start: {error}") from None
         self._reader = threading.Thread(target=self._read_log, daemon=True)
@@ -207,8 +259,9 @@ class Encoder:
             os.replace(self.partial, self.path)
         except OSError as error:
             self._discard()
-            raise RenderError(f"{self.path}: cannot move the finished video in place "
-                              f"({error.strerror})") from None
+            raise RenderError(
+                f"{self.path}: cannot move the finished video in place ({error.strerror})"
+            ) from None
         return self.path
 
     def abort(self) -> None:
@@ -255,8 +308,12 @@ def _last(log: str) -> str:
 
 def run_ffmpeg(args: list[str], what: str) -> None:
     """Run ffmpeg with ``args`` (after the executable); :class:`EncodeError` with its log."""
-    proc = subprocess.run([ffmpeg_exe(), "-hide_banner", "-loglevel", "error", "-y", *args],
-                          stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.run(
+        [ffmpeg_exe(), "-hide_banner", "-loglevel", "error", "-y", *args],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     if proc.returncode != 0:
         log = proc.stderr.decode(errors="replace")
         if "No space left" in log:

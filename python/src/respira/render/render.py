@@ -1,10 +1,10 @@
 """Rendering stimuli: the viewer's render mode → raw frames → H.264 MP4.
 
-    from respira.render.render import Job, Renderer
-    with Renderer() as r:
+    from respira.render.render import Job, RenderSession
+    with RenderSession() as r:
         r.render([Job("panic", "expressive", Path("out/panic_expressive.mp4"))])
 
-A :class:`Renderer` owns one render server (the viewer's build, the avatar and the frame sink
+A :class:`RenderSession` owns one render server (the viewer's build, the avatar and the frame sink
 on 127.0.0.1) and headless Chromiums; it renders a list of :class:`Job` s in one or more
 browsers at once (``workers``). Each video is encoded while it renders and appears under its
 final name only when it is complete (:mod:`.encode`). Everything is checked before the
@@ -26,14 +26,13 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..errors import UnknownNameError
-from ..library import STATES, state
+from ..library import CONDITIONS, STATES, state
 from .browser import Browser, check_gl
 from .capture import Capture, Progress, RenderPage, Staged
 from .encode import Encoder, check_space, estimate_bytes, prepare_output
 from .errors import PageError, RenderError
 from .server import RenderServer
 
-CONDITIONS = ("control", "expressive")
 DEFAULT_SIZE = (960, 720)
 DEFAULT_FPS = 30
 MIN_SIDE = 16
@@ -47,7 +46,6 @@ def frame_count(seconds: float, fps: float) -> int:
     """Frames of ``seconds`` at ``fps``, rounded half up as the page's ``Math.round`` does
     (Python's ``round`` would give 62 for 5 s at 12.5 frames/s, the page 63)."""
     return math.floor(seconds * fps + 0.5)
-
 
 
 def parse_size(text: str | Sequence[int]) -> tuple[int, int]:
@@ -95,8 +93,9 @@ def check_fps(fps: object) -> float:
 
 def check_state(name: str) -> str:
     if name not in STATES:
-        raise UnknownNameError(f"state: {name!r} is not one of the 14 states of the study: "
-                               + ", ".join(STATES))
+        raise UnknownNameError(
+            f"state: {name!r} is not one of the 14 states of the study: " + ", ".join(STATES)
+        )
     return name
 
 
@@ -132,18 +131,27 @@ class Job:
         duration = state(self.state).duration
         seconds = self.seconds
         if seconds is not None:
-            if (isinstance(seconds, bool) or not isinstance(seconds, (int, float))
-                    or not math.isfinite(seconds)):
+            if (
+                isinstance(seconds, bool)
+                or not isinstance(seconds, (int, float))
+                or not math.isfinite(seconds)
+            ):
                 raise RenderError(f"seconds: {seconds!r} is not a number")
             if not 0 < seconds <= duration:
-                raise RenderError(f"seconds: {seconds:g} is outside (0, {duration:g}], "
-                                  f"the length of the {self.state} video")
+                raise RenderError(
+                    f"seconds: {seconds:g} is outside (0, {duration:g}], the length of the {self.state} video"
+                )
             if frame_count(seconds, fps) < 1:
                 raise RenderError(f"seconds: {seconds:g} s at {fps:g} frames/s is not a single frame")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2**32:
             raise RenderError(f"seed: {self.seed!r} is not an integer in 0…2^32−1")
-        return replace(self, path=prepare_output(self.path), size=size, fps=fps,
-                       seconds=None if seconds is None else float(seconds))
+        return replace(
+            self,
+            path=prepare_output(self.path),
+            size=size,
+            fps=fps,
+            seconds=None if seconds is None else float(seconds),
+        )
 
     @property
     def label(self) -> str:
@@ -160,8 +168,15 @@ class Job:
 
     def stage_options(self) -> dict:
         w, h = self.size
-        return {"state": self.state, "condition": self.condition, "width": w, "height": h,
-                "fps": self.fps, "seed": idle_seed(self.state, self.seed), "idle": self.idle}
+        return {
+            "state": self.state,
+            "condition": self.condition,
+            "width": w,
+            "height": h,
+            "fps": self.fps,
+            "seed": idle_seed(self.state, self.seed),
+            "idle": self.idle,
+        }
 
 
 @dataclass
@@ -181,7 +196,7 @@ class Rendered:
 
 
 @dataclass
-class Event:
+class RenderEvent:
     """A progress report: ``kind`` is ``start``, ``frames`` or ``done``."""
 
     kind: str
@@ -192,7 +207,7 @@ class Event:
     result: Rendered | None = None
 
 
-ProgressFn = Callable[[Event], None]
+ProgressFn = Callable[[RenderEvent], None]
 
 
 def check_disk(jobs: Sequence[Job]) -> None:
@@ -217,7 +232,7 @@ class _Running:
     t0: float = field(default_factory=time.perf_counter)
 
 
-class Renderer:
+class RenderSession:
     """The server and the browsers of a render session (use as a context manager).
 
     Each worker (:meth:`render`'s ``workers``) renders in a page of its own browser: a browser's
@@ -228,8 +243,12 @@ class Renderer:
     needed.
     """
 
-    def __init__(self, chromium: str | os.PathLike | None = None, dist: str | os.PathLike | None = None,
-                 gl: str | None = None):
+    def __init__(
+        self,
+        chromium: str | os.PathLike | None = None,
+        dist: str | os.PathLike | None = None,
+        gl: str | None = None,
+    ):
         self._chromium = chromium
         self._gl = check_gl(gl)
         self.server = RenderServer(dist)  # ViewerNotFound before the browser starts
@@ -252,7 +271,7 @@ class Renderer:
             browser.close()
         self.server.close()
 
-    def __enter__(self) -> Renderer:
+    def __enter__(self) -> RenderSession:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -267,8 +286,14 @@ class Renderer:
             self._pages.append(RenderPage(self.browsers[k], self.server, *size))
         return self._pages[index]
 
-    def render(self, jobs: Sequence[Job], *, workers: int = 1, progress: ProgressFn | None = None,
-               encoder_threads: int = 0) -> list[Rendered]:
+    def render(
+        self,
+        jobs: Sequence[Job],
+        *,
+        workers: int = 1,
+        progress: ProgressFn | None = None,
+        encoder_threads: int = 0,
+    ) -> list[Rendered]:
         """Render ``jobs`` in ``workers`` browsers at once; results in the order of ``jobs``.
 
         The first failure stops everything: the videos under way are discarded (their
@@ -310,11 +335,13 @@ class Renderer:
         _check_staged(job, staged)
         count = job.frames
         if progress:
-            progress(Event("start", job, 0, count))
+            progress(RenderEvent("start", job, 0, count))
         report = None
         if progress:
+
             def report(done: int, total: int, elapsed: float) -> None:
-                progress(Event("frames", job, done, total, elapsed))
+                progress(RenderEvent("frames", job, done, total, elapsed))
+
         prog = Progress(count, report)
         encoder = Encoder(job.path, *job.size, job.fps, pix_fmt="yuv420p", threads=threads).start()
         digest = hashlib.blake2b(digest_size=16)
@@ -333,10 +360,11 @@ class Renderer:
 
     def _finish(self, run: _Running, progress: ProgressFn | None) -> Rendered:
         path = run.encoder.finish()
-        result = Rendered(run.job, path, run.capture.count, time.perf_counter() - run.t0,
-                          run.digest.hexdigest())
+        result = Rendered(
+            run.job, path, run.capture.count, time.perf_counter() - run.t0, run.digest.hexdigest()
+        )
         if progress:
-            progress(Event("done", run.job, result.frames, result.frames, result.elapsed, result))
+            progress(RenderEvent("done", run.job, result.frames, result.frames, result.elapsed, result))
         return result
 
 
@@ -344,23 +372,36 @@ def _check_staged(job: Job, staged: Staged) -> None:
     """The viewer must stage the study's stimulus: its length, event time and frame count."""
     stim = state(job.state)
     if abs(staged.duration - stim.duration) > 1e-6:
-        raise PageError(f"the viewer staged {job.label} as {staged.duration:g} s, "
-                        f"but spec/study.json says {stim.duration:g} s")
+        raise PageError(
+            f"the viewer staged {job.label} as {staged.duration:g} s, "
+            f"but spec/study.json says {stim.duration:g} s"
+        )
     want_event = stim.event_time
     if (want_event is None) != (staged.event_time is None) or (
-            want_event is not None and abs(staged.event_time - want_event) > 1e-6):
-        raise PageError(f"the viewer staged {job.label} with its event at {staged.event_time}, "
-                        f"but spec/study.json says {want_event}")
+        want_event is not None and abs(staged.event_time - want_event) > 1e-6
+    ):
+        raise PageError(
+            f"the viewer staged {job.label} with its event at {staged.event_time}, "
+            f"but spec/study.json says {want_event}"
+        )
     expected = frame_count(stim.duration, job.fps)
     if staged.frames != expected:
-        raise PageError(f"the viewer staged {staged.frames} frames for {job.label}, expected "
-                        f"{expected} ({stim.duration:g} s at {job.fps:g} frames/s)")
+        raise PageError(
+            f"the viewer staged {staged.frames} frames for {job.label}, expected "
+            f"{expected} ({stim.duration:g} s at {job.fps:g} frames/s)"
+        )
 
 
-def render_one(job: Job, *, chromium: str | os.PathLike | None = None, dist: str | os.PathLike | None = None,
-               gl: str | None = None, progress: ProgressFn | None = None) -> Rendered:
+def render_one(
+    job: Job,
+    *,
+    chromium: str | os.PathLike | None = None,
+    dist: str | os.PathLike | None = None,
+    gl: str | None = None,
+    progress: ProgressFn | None = None,
+) -> Rendered:
     """Check ``job``, start a renderer, render it, stop."""
     job = job.checked()
     check_disk([job])
-    with Renderer(chromium, dist, gl) as r:
+    with RenderSession(chromium, dist, gl) as r:
         return r.render([job], progress=progress)[0]

@@ -52,14 +52,13 @@ MIME = {
 MAX_FRAME_BYTES = 4096 * 4096 * 4
 
 
-def repo_root() -> Path:
-    return Path(__file__).resolve().parents[4]
-
-
 def default_dist() -> Path:
-    """The viewer's build: ``$RESPIRA_VIEWER_DIST``, or the repository's ``viewer/dist``."""
+    """The viewer's build, found as ``respira view`` finds it (:func:`respira.viewer.server.default_dist`:
+    ``$RESPIRA_VIEWER_DIST``, the installed package's copy, the repository's ``viewer/dist``)."""
+    from ..viewer.server import default_dist as viewer_dist
+
     env = os.environ.get(ENV_DIST, "").strip()
-    return Path(env).expanduser() if env else repo_root() / "viewer" / "dist"
+    return Path(env).expanduser() if env else viewer_dist()
 
 
 def check_dist(dist: Path) -> Path:
@@ -99,8 +98,10 @@ class FrameSink:
 
     def put(self, index: int, data: bytes) -> None:
         if len(data) != self.size:
-            raise RenderError(f"frame {index}: {len(data)} bytes, expected {self.size} "
-                              "(the canvas does not have the size asked for)")
+            raise RenderError(
+                f"frame {index}: {len(data)} bytes, expected {self.size} "
+                "(the canvas does not have the size asked for)"
+            )
         if not 0 <= index < self.expected:
             raise RenderError(f"frame {index}: outside 0…{self.expected - 1}")
         with self.cond:
@@ -177,8 +178,9 @@ class _Handler(BaseHTTPRequestHandler):
             data = file.read_bytes()
         except OSError:
             return self._send(HTTPStatus.NOT_FOUND, f"not found: {path}".encode())
-        ctype = (MIME.get(file.suffix.lower()) or mimetypes.guess_type(file.name)[0]
-                 or "application/octet-stream")
+        ctype = (
+            MIME.get(file.suffix.lower()) or mimetypes.guess_type(file.name)[0] or "application/octet-stream"
+        )
         self._send(HTTPStatus.OK, data, ctype)
 
     def do_POST(self):  # noqa: N802
@@ -223,15 +225,20 @@ class RenderServer:
     static server even when the viewer's is available.
     """
 
-    def __init__(self, dist: str | os.PathLike | None = None, avatar: str | os.PathLike | None = None,
-                 own_static: bool = False):
+    def __init__(
+        self,
+        dist: str | os.PathLike | None = None,
+        avatar: str | os.PathLike | None = None,
+        own_static: bool = False,
+    ):
         self.dist = check_dist(Path(dist) if dist else default_dist())
         self.avatar = Path(avatar) if avatar else default_avatar()
         viewer = None if own_static else _viewer_server()
         self._viewer = viewer(self.dist, self.avatar, "127.0.0.1", 0) if viewer else None
         self._server = _Server(None if self._viewer else self.dist, self.avatar)
-        self._thread = threading.Thread(target=self._server.serve_forever, name="respira-render-sink",
-                                        daemon=True)
+        self._thread = threading.Thread(
+            target=self._server.serve_forever, name="respira-render-sink", daemon=True
+        )
         self._thread.start()
         if self._viewer is not None:
             self._viewer.start()

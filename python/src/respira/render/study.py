@@ -26,11 +26,20 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import curve
+from .. import timeline
 from ..library import STATES, state
 from .encode import CRF, X264, check_space, estimate_bytes, partial_path, run_ffmpeg
 from .errors import RenderError
-from .render import CONDITIONS, DEFAULT_FPS, DEFAULT_SIZE, Event, Job, Rendered, Renderer, check_state
+from .render import (
+    CONDITIONS,
+    DEFAULT_FPS,
+    DEFAULT_SIZE,
+    Job,
+    Rendered,
+    RenderEvent,
+    RenderSession,
+    check_state,
+)
 
 DEFAULT_OUT = Path("out/stimuli")
 TILE_WIDTH = 320  # pixels: a contact sheet tile
@@ -62,9 +71,16 @@ class StudyResult:
         return sum(v.frames for v in self.videos)
 
 
-def study_jobs(out: Path, *, size: tuple[int, int] = DEFAULT_SIZE, fps: float = DEFAULT_FPS,
-               states: Sequence[str] | None = None, seconds: float | None = None, seed: int = 0,
-               idle: bool = True) -> list[Job]:
+def study_jobs(
+    out: Path,
+    *,
+    size: tuple[int, int] = DEFAULT_SIZE,
+    fps: float = DEFAULT_FPS,
+    states: Sequence[str] | None = None,
+    seconds: float | None = None,
+    seed: int = 0,
+    idle: bool = True,
+) -> list[Job]:
     """The study's videos as jobs, longest first (so that parallel pages finish together)."""
     names = list(states) if states else list(STATES)
     for n in names:
@@ -73,28 +89,42 @@ def study_jobs(out: Path, *, size: tuple[int, int] = DEFAULT_SIZE, fps: float = 
     for n in names:
         length = state(n).duration if seconds is None else min(seconds, state(n).duration)
         for c in CONDITIONS:
-            jobs.append(Job(n, c, out / video_name(n, c), size, fps,
-                            None if seconds is None else length, seed, idle))
+            jobs.append(
+                Job(n, c, out / video_name(n, c), size, fps, None if seconds is None else length, seed, idle)
+            )
     order = sorted(range(len(jobs)), key=lambda i: (-jobs[i].duration, i))
     return [jobs[i] for i in order]
 
 
-def render_study(out: str | os.PathLike = DEFAULT_OUT, *, size: tuple[int, int] = DEFAULT_SIZE,
-                 fps: float = DEFAULT_FPS, states: Sequence[str] | None = None, seconds: float | None = None,
-                 seed: int = 0, idle: bool = True, workers: int = 2, chromium: str | None = None,
-                 dist: str | None = None, gl: str | None = None, extras: bool = True,
-                 progress: Callable[[Event], None] | None = None,
-                 note: Callable[[str], None] | None = None) -> StudyResult:
+def render_study(
+    out: str | os.PathLike = DEFAULT_OUT,
+    *,
+    size: tuple[int, int] = DEFAULT_SIZE,
+    fps: float = DEFAULT_FPS,
+    states: Sequence[str] | None = None,
+    seconds: float | None = None,
+    seed: int = 0,
+    idle: bool = True,
+    workers: int = 2,
+    chromium: str | None = None,
+    dist: str | None = None,
+    gl: str | None = None,
+    extras: bool = True,
+    progress: Callable[[RenderEvent], None] | None = None,
+    note: Callable[[str], None] | None = None,
+) -> StudyResult:
     """Render the study's stimuli into ``out`` (see the module's documentation)."""
     t0 = time.perf_counter()
     out = Path(out)
-    jobs = [j.checked() for j in study_jobs(out, size=size, fps=fps, states=states, seconds=seconds,
-                                            seed=seed, idle=idle)]
+    jobs = [
+        j.checked()
+        for j in study_jobs(out, size=size, fps=fps, states=states, seconds=seconds, seed=seed, idle=idle)
+    ]
     w, h = jobs[0].size
     # the videos, the pairs (twice the width) and some room for the rest
     need = sum(estimate_bytes(w, h, j.duration) for j in jobs) * (2 if extras else 1)
     check_space(out, need)
-    with Renderer(chromium, dist, gl) as renderer:
+    with RenderSession(chromium, dist, gl) as renderer:
         videos = renderer.render(jobs, workers=workers, progress=progress)
         browser = renderer.browser.version
         webgl = renderer.browser.renderer
@@ -107,13 +137,24 @@ def render_study(out: str | os.PathLike = DEFAULT_OUT, *, size: tuple[int, int] 
         if note:
             note("side-by-side videos, contact sheet, volume plots")
         for n in names:
-            pairs.append(side_by_side(by_key[n, "control"].path, by_key[n, "expressive"].path,
-                                      out / "pairs" / f"{n}.mp4", n))
+            pairs.append(
+                side_by_side(
+                    by_key[n, "control"].path, by_key[n, "expressive"].path, out / "pairs" / f"{n}.mp4", n
+                )
+            )
         sheet = contact_sheet(out, names, out / "contact-sheet.png")
         plots = volume_plots(names, out / "plots", seconds=seconds)
     videos = [by_key[n, c] for n in names for c in CONDITIONS]
-    write_manifest(out / "manifest.json", videos, size=jobs[0].size, fps=jobs[0].fps, seed=seed, idle=idle,
-                   browser=browser, webgl=webgl)
+    write_manifest(
+        out / "manifest.json",
+        videos,
+        size=jobs[0].size,
+        fps=jobs[0].fps,
+        seed=seed,
+        idle=idle,
+        browser=browser,
+        webgl=webgl,
+    )
     return StudyResult(out, videos, pairs, sheet, plots, time.perf_counter() - t0)
 
 
@@ -121,9 +162,18 @@ def write_manifest(path: Path, videos: list[Rendered], **facts) -> Path:
     doc = {
         "description": "The stimuli of the perception study, rendered by `respira study render`.",
         **{k: (list(v) if isinstance(v, tuple) else v) for k, v in facts.items()},
-        "videos": [{"file": v.path.name, "state": v.job.state, "condition": v.job.condition,
-                    "seconds": v.job.duration, "frames": v.frames, "frames_digest": v.frames_digest,
-                    "render_fps": round(v.fps, 1)} for v in videos],
+        "videos": [
+            {
+                "file": v.path.name,
+                "state": v.job.state,
+                "condition": v.job.condition,
+                "seconds": v.job.duration,
+                "frames": v.frames,
+                "frames_digest": v.frames_digest,
+                "render_fps": round(v.fps, 1),
+            }
+            for v in videos
+        ],
     }
     tmp = path.with_name(path.name + ".partial")
     tmp.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
@@ -134,8 +184,10 @@ def write_manifest(path: Path, videos: list[Rendered], **facts) -> Path:
 # ----- side by side -------------------------------------------------------------------------
 def _text(text: str, x: str, y: str, size: int) -> str:
     font = str(font_path()).replace("\\", "/").replace(":", "\\:")
-    return (f"drawtext=fontfile='{font}':text='{text}':x={x}:y={y}:fontsize={size}:fontcolor=white:"
-            "box=1:boxcolor=black@0.45:boxborderw=6")
+    return (
+        f"drawtext=fontfile='{font}':text='{text}':x={x}:y={y}:fontsize={size}:fontcolor=white:"
+        "box=1:boxcolor=black@0.45:boxborderw=6"
+    )
 
 
 def side_by_side(control: Path, expressive: Path, path: Path, name: str) -> Path:
@@ -143,16 +195,48 @@ def side_by_side(control: Path, expressive: Path, path: Path, name: str) -> Path
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = partial_path(path)
     size = max(14, _height(control) // 22)
-    graph = (f"[0:v]{_text('control', '12', '12', size)}[a];"
-             f"[1:v]{_text('expressive', '12', '12', size)}[b];"
-             f"[a][b]hstack=inputs=2,{_text(name, '(w-text_w)/2', 'h-text_h-14', size)},"
-             "setparams=range=tv:color_primaries=bt709:color_trc=bt709:colorspace=bt709[v]")
+    graph = (
+        f"[0:v]{_text('control', '12', '12', size)}[a];"
+        f"[1:v]{_text('expressive', '12', '12', size)}[b];"
+        f"[a][b]hstack=inputs=2,{_text(name, '(w-text_w)/2', 'h-text_h-14', size)},"
+        "setparams=range=tv:color_primaries=bt709:color_trc=bt709:colorspace=bt709[v]"
+    )
     try:
-        run_ffmpeg(["-i", str(control), "-i", str(expressive), "-filter_complex", graph, "-map", "[v]",
-                    "-c:v", "libx264", "-preset", "veryfast", "-crf", str(CRF), *X264, "-pix_fmt", "yuv420p",
-                    "-colorspace", "bt709", "-color_primaries", "bt709", "-color_trc", "bt709",
-                    "-movflags", "+faststart", "-map_metadata", "-1", "-f", "mp4", str(tmp)],
-                   f"{path}")
+        run_ffmpeg(
+            [
+                "-i",
+                str(control),
+                "-i",
+                str(expressive),
+                "-filter_complex",
+                graph,
+                "-map",
+                "[v]",
+                "-c:v",
+                "libx264",
+                "-preset",
+                "veryfast",
+                "-crf",
+                str(CRF),
+                *X264,
+                "-pix_fmt",
+                "yuv420p",
+                "-colorspace",
+                "bt709",
+                "-color_primaries",
+                "bt709",
+                "-color_trc",
+                "bt709",
+                "-movflags",
+                "+faststart",
+                "-map_metadata",
+                "-1",
+                "-f",
+                "mp4",
+                str(tmp),
+            ],
+            f"{path}",
+        )
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
@@ -173,8 +257,9 @@ def frame_at(video: Path, t: float) -> np.ndarray:
     """The RGB frame shown at ``t`` seconds (exact: decoded up to it)."""
     import imageio_ffmpeg
 
-    gen = imageio_ffmpeg.read_frames(str(video), pix_fmt="rgb24",
-                                     output_params=["-ss", f"{t:.6f}", "-frames:v", "1"])
+    gen = imageio_ffmpeg.read_frames(
+        str(video), pix_fmt="rgb24", output_params=["-ss", f"{t:.6f}", "-frames:v", "1"]
+    )
     meta = next(gen)
     w, h = meta["size"]
     data = next(gen, None)
@@ -187,8 +272,8 @@ def frame_at(video: Path, t: float) -> np.ndarray:
 def most_different_time(name: str, fps: float, seconds: float) -> float:
     """The frame time where the expressive and control volumes differ most."""
     n = max(1, round(seconds * fps))
-    e = curve.timeline(name, "expressive", seconds=max((n - 1) / fps, 1 / fps), fps=fps)
-    c = curve.timeline(name, "control", seconds=max((n - 1) / fps, 1 / fps), fps=fps)
+    e = timeline.timeline(name, "expressive", seconds=max((n - 1) / fps, 1 / fps), fps=fps)
+    c = timeline.timeline(name, "control", seconds=max((n - 1) / fps, 1 / fps), fps=fps)
     m = min(n, len(e.volume), len(c.volume))
     i = int(np.argmax(np.abs(e.volume[:m] - c.volume[:m])))
     return i / fps
@@ -219,8 +304,13 @@ def contact_sheet(folder: Path, names: Sequence[str], path: Path) -> Path:
     size = (cols * block_w + (cols + 1) * 16, 40 + rows * (th + label_h + gap) + 8)
     sheet = Image.new("RGB", size, (24, 26, 30))
     draw = ImageDraw.Draw(sheet)
-    draw.text((16, 10), f"Respira stimuli: control | expressive | difference ×{DIFF_GAIN:g} (the breathing "
-              "alone), at the moment the two volumes differ most", font=font, fill=(235, 235, 235))
+    draw.text(
+        (16, 10),
+        f"Respira stimuli: control | expressive | difference ×{DIFF_GAIN:g} (the breathing "
+        "alone), at the moment the two volumes differ most",
+        font=font,
+        fill=(235, 235, 235),
+    )
     for k, (n, t, imgs) in enumerate(tiles):
         r, c = divmod(k, cols)
         x0 = 16 + c * (block_w + 16)
@@ -229,8 +319,12 @@ def contact_sheet(folder: Path, names: Sequence[str], path: Path) -> Path:
         for j, img in enumerate(imgs):
             x = x0 + j * (tw + gap)
             sheet.paste(img.resize((tw, th), Image.LANCZOS), (x, y0 + label_h))
-            draw.text((x + 4, y0 + label_h + 3), ("control", "expressive", "difference")[j], font=small,
-                      fill=(255, 255, 255))
+            draw.text(
+                (x + 4, y0 + label_h + 3),
+                ("control", "expressive", "difference")[j],
+                font=small,
+                fill=(255, 255, 255),
+            )
     tmp = path.with_name(path.name + ".partial")
     sheet.save(tmp, format="PNG")
     os.replace(tmp, path)
@@ -256,7 +350,6 @@ def volume_plots(names: Sequence[str], folder: Path, seconds: float | None = Non
     out = []
     for n in names:
         length = None if seconds is None else min(seconds, state(n).duration)
-        tl = curve.timeline(n, "expressive", length, curve.PLOT_FPS)
+        tl = timeline.timeline(n, "expressive", length, timeline.PLOT_FPS)
         out.append(plot_timelines([tl], folder / f"{n}.png", control=True))
     return out
-

@@ -25,7 +25,7 @@ writes), and with nothing but the decoded pixels:
    still periods (the signal's speed below :data:`STILL_SPEED` volume/s for at least
    :data:`MIN_STILL` s: idle motion goes on during a suspension, but it is not in the breathing
    component); and the correlation of the signal with the expected volume curve.
-4. **Checks** against the pattern (``respira.curve.timeline`` of the state, condition and
+4. **Checks** against the pattern (``respira.timeline.timeline`` of the state, condition and
    length): rate within ±:data:`RATE_TOLERANCE` breaths/min of the steady layer's (15 for
    every control video); every suspension of the pattern (a flat stretch of ≥ 0.8 s) seen as a
    still period; no still period where the pattern keeps breathing; the amplitude
@@ -47,14 +47,13 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage, signal
 
-from .. import curve
+from .. import timeline
 from ..events import INSPIRATION_ONSET, INSPIRATION_PEAK
-from ..library import STATES, state
+from ..library import CONDITIONS, STATES, state
 from ..pattern import INFINITE
 from .encode import ffmpeg_exe
 from .errors import RenderError
 
-CONDITIONS = ("control", "expressive")
 NAME = re.compile(r"^(?P<state>[a-z]+)_(?P<condition>control|expressive)\.mp4$")
 WORK_HEIGHT = 240  # pixels: frames are analysed at most this tall
 BLUR = 1.2  # pixels (working size) of Gaussian blur
@@ -79,7 +78,7 @@ EDGE_SLACK = 0.15  # s: a trough this much before the steady layer starts still 
 PROMINENCE = 0.12  # of the steady stretch's range: smallest peak/trough counted
 
 
-# ----- expectations (respira.curve) -------------------------------------------------------
+# ----- expectations (respira.timeline) -------------------------------------------------------
 @dataclass
 class Expected:
     """What the video of ``state``/``condition`` (``seconds`` long at ``fps``) must show.
@@ -110,9 +109,9 @@ class Expected:
 def expected(name: str, condition: str, seconds: float, fps: float) -> Expected:
     frames = max(1, round(seconds * fps))
     seconds = frames / fps
-    tl = curve.timeline(name, condition, seconds=(frames - 1) / fps if frames > 1 else 1 / fps, fps=fps)
+    tl = timeline.timeline(name, condition, seconds=(frames - 1) / fps if frames > 1 else 1 / fps, fps=fps)
     t, volume = tl.t[:frames], tl.volume[:frames]
-    fine = curve.timeline(name, condition, seconds=seconds, fps=200.0)
+    fine = timeline.timeline(name, condition, seconds=seconds, fps=200.0)
     suspensions = runs(fine.t, np.abs(np.diff(fine.volume, append=fine.volume[-1])) < 1e-9, MIN_SUSPENSION)
     steady_start = steady_layer = rate = share = None
     changes = tl.changes()
@@ -121,18 +120,27 @@ def expected(name: str, condition: str, seconds: float, fps: float) -> Expected:
     layer = next((x for x in layers if last and x.name == last.layer), None)
     if last is not None and layer is not None and layer.repeat == INFINITE and layer.cycle.kind != "hold":
         steady_start, steady_layer = last.time, last.layer
-        longer = curve.timeline(name, condition, seconds=min(curve.MAX_SECONDS, seconds + 60.0), fps=fps)
-        onsets = [e.time for e in longer.events if e.type == INSPIRATION_ONSET and e.layer == last.layer
-                  and e.time >= last.time - 1e-9]
-        peaks = [e.time for e in longer.events if e.type == INSPIRATION_PEAK and e.layer == last.layer
-                 and e.time >= last.time - 1e-9]
+        longer = timeline.timeline(
+            name, condition, seconds=min(timeline.MAX_SECONDS, seconds + 60.0), fps=fps
+        )
+        onsets = [
+            e.time
+            for e in longer.events
+            if e.type == INSPIRATION_ONSET and e.layer == last.layer and e.time >= last.time - 1e-9
+        ]
+        peaks = [
+            e.time
+            for e in longer.events
+            if e.type == INSPIRATION_PEAK and e.layer == last.layer and e.time >= last.time - 1e-9
+        ]
         if len(onsets) >= 2:
             period = (onsets[-1] - onsets[0]) / (len(onsets) - 1)
             rate = 60.0 / period
             shares = [(p - o) / period for o, p in zip(onsets, peaks, strict=False) if 0 < p - o < period]
             share = float(np.mean(shares)) if shares else 0.5
-    return Expected(name, condition, seconds, fps, t, volume, steady_start, steady_layer, rate, share,
-                    suspensions)
+    return Expected(
+        name, condition, seconds, fps, t, volume, steady_start, steady_layer, rate, share, suspensions
+    )
 
 
 def runs(t: np.ndarray, mask: np.ndarray, min_length: float) -> list[tuple[float, float]]:
@@ -202,17 +210,38 @@ def read_video(path: Path, height: int = WORK_HEIGHT) -> tuple[VideoInfo, np.nda
     w0, h0 = meta["size"]
     h = min(height, h0 - h0 % 2)
     w = max(2, round(w0 * h / h0 / 2) * 2)
-    proc = subprocess.run([ffmpeg_exe(), "-hide_banner", "-loglevel", "error", "-i", str(path),
-                           "-vf", f"scale={w}:{h}:flags=area,format=gray", "-f", "rawvideo", "-"],
-                          stdin=subprocess.DEVNULL, capture_output=True)
+    proc = subprocess.run(
+        [
+            ffmpeg_exe(),
+            "-hide_banner",
+            "-loglevel",
+            "error",
+            "-i",
+            str(path),
+            "-vf",
+            f"scale={w}:{h}:flags=area,format=gray",
+            "-f",
+            "rawvideo",
+            "-",
+        ],
+        stdin=subprocess.DEVNULL,
+        capture_output=True,
+    )
     if proc.returncode != 0:
         why = proc.stderr.decode(errors="replace").strip()
         raise RenderError(f"{path}: ffmpeg could not decode it ({why})")
     data = np.frombuffer(proc.stdout, dtype=np.uint8)
     n = data.size // (w * h)
     frames = data[: n * w * h].reshape(n, h, w).astype(np.float32)
-    info = VideoInfo(path, meta.get("codec", "?"), str(meta.get("pix_fmt", "?")), float(meta["fps"]),
-                     (int(w0), int(h0)), n, _faststart(path))
+    info = VideoInfo(
+        path,
+        meta.get("codec", "?"),
+        str(meta.get("pix_fmt", "?")),
+        float(meta["fps"]),
+        (int(w0), int(h0)),
+        n,
+        _faststart(path),
+    )
     return info, frames
 
 
@@ -275,7 +304,7 @@ def first_component(x: np.ndarray) -> tuple[np.ndarray, float]:
 
 
 @dataclass
-class Pattern:
+class ChestProjection:
     """How a state's breathing signal is read off its frames: pixels of the band (indices),
     their weights, where the pattern came from (``pair``: the two conditions' difference,
     ``single:<condition>``: one video's own main component) and that component's share."""
@@ -295,7 +324,7 @@ def _top(score: np.ndarray, share: float = TOP_PIXELS) -> np.ndarray:
     return np.sort(np.argpartition(score, -k)[-k:])
 
 
-def pair_pattern(x: dict[str, np.ndarray]) -> Pattern | None:
+def pair_pattern(x: dict[str, np.ndarray]) -> ChestProjection | None:
     """The first principal component of the two conditions' difference (the same face, head
     and idle motion at the same times cancel: what is left is the breathing), over the pixels
     where the difference varies most; None when the two videos do not differ (enough)."""
@@ -307,10 +336,10 @@ def pair_pattern(x: dict[str, np.ndarray]) -> Pattern | None:
         return None
     pixels = _top(diff.var(axis=0))
     b, share = first_component(diff[:, pixels])
-    return Pattern(pixels, b, "pair", share) if share >= MIN_SHARE else None
+    return ChestProjection(pixels, b, "pair", share) if share >= MIN_SHARE else None
 
 
-def find_pattern(x: dict[str, np.ndarray], base: Pattern | None = None) -> Pattern:
+def find_pattern(x: dict[str, np.ndarray], base: ChestProjection | None = None) -> ChestProjection:
     """The breathing pattern of a state from its videos' band pixels (by condition).
 
     ``base``: the pair's pattern (:func:`pair_pattern`), or another state's (same camera, same
@@ -327,13 +356,13 @@ def find_pattern(x: dict[str, np.ndarray], base: Pattern | None = None) -> Patte
             pixels = _top(diff.var(axis=0))
             b, share = first_component(diff[:, pixels])
             if share >= MIN_SHARE:
-                pattern = Pattern(pixels, b, "pair", share)
+                pattern = ChestProjection(pixels, b, "pair", share)
     if pattern is None:
         source = "control" if "control" in x else next(iter(x))
         pixels = _top(x[source].var(axis=0))
         b, share = first_component(x[source][:, pixels])
-        pattern = Pattern(pixels, b, f"single:{source}", share)
-    pattern = Pattern(pattern.pixels, pattern.weights, pattern.source, pattern.share)
+        pattern = ChestProjection(pixels, b, f"single:{source}", share)
+    pattern = ChestProjection(pattern.pixels, pattern.weights, pattern.source, pattern.share)
     # matched filter: the variance each pixel has besides the breathing, in every video
     rest = []
     for y in x.values():
@@ -418,8 +447,9 @@ def measure_rate(t: np.ndarray, s: np.ndarray, start: float | None, share: float
     return Rate(None, "less than half a breath visible", troughs, peaks)
 
 
-def still_periods(t: np.ndarray, s: np.ndarray, fps: float,
-                  min_length: float = MIN_STILL) -> list[tuple[float, float]]:
+def still_periods(
+    t: np.ndarray, s: np.ndarray, fps: float, min_length: float = MIN_STILL
+) -> list[tuple[float, float]]:
     """Stretches where the signal (volume units) moves slower than :data:`STILL_SPEED`."""
     if len(s) < 3:
         return []
@@ -455,7 +485,7 @@ class Result:
     checks: list[Check]
     expect: Expected
     work_shape: tuple[int, int] | None = None  # the analysed frames' size
-    raw_pattern: Pattern | None = None  # the pair's own pattern (before the matched filter)
+    raw_pattern: ChestProjection | None = None  # the pair's own pattern (before the matched filter)
 
     @property
     def ok(self) -> bool:
@@ -463,13 +493,21 @@ class Result:
 
     def to_json(self) -> dict:
         return {
-            "file": self.path.name, "state": self.state, "condition": self.condition, "ok": self.ok,
-            "seconds": self.seconds, "fps": self.info.fps, "size": list(self.info.size),
+            "file": self.path.name,
+            "state": self.state,
+            "condition": self.condition,
+            "ok": self.ok,
+            "seconds": self.seconds,
+            "fps": self.info.fps,
+            "size": list(self.info.size),
             "pattern": self.pattern_source,
-            "rate": _r(self.rate.bpm), "rate_method": self.rate.method,
+            "rate": _r(self.rate.bpm),
+            "rate_method": self.rate.method,
             "expected_rate": _r(self.expected_rate),
-            "amplitude": _r(self.amplitude), "expected_amplitude": _r(self.expected_amplitude),
-            "still": [list(x) for x in self.still], "suspensions": [list(x) for x in self.suspensions],
+            "amplitude": _r(self.amplitude),
+            "expected_amplitude": _r(self.expected_amplitude),
+            "still": [list(x) for x in self.still],
+            "suspensions": [list(x) for x in self.suspensions],
             "shape_r": _r(self.shape_r),
             "checks": [{"check": c.name, "ok": c.ok, "detail": c.detail} for c in self.checks],
         }
@@ -492,8 +530,9 @@ def find_videos(folder: Path) -> dict[str, dict[str, Path]]:
     return {s: found[s] for s in STATES if s in found}
 
 
-def verify_state(name: str, paths: dict[str, Path], *, allow_short: bool = False,
-                 borrow=None) -> list[Result]:
+def verify_state(
+    name: str, paths: dict[str, Path], *, allow_short: bool = False, borrow=None
+) -> list[Result]:
     """Measure and check the videos (one or both conditions) of one state.
 
     borrow: ``borrow(shape)`` gives another state's pair pattern for frames of that shape (or
@@ -517,7 +556,7 @@ def verify_state(name: str, paths: dict[str, Path], *, allow_short: bool = False
     if own is None and borrow and shape:
         other = borrow(shape)
         if other is not None:
-            base = Pattern(other.pixels, other.weights, "borrowed", other.share)
+            base = ChestProjection(other.pixels, other.weights, "borrowed", other.share)
     pattern = find_pattern(x, base) if x else None
     signals = {c: pattern.signal(y) for c, y in x.items()} if pattern else {}
     if signals:  # orientation: inspiration grows the body's silhouette
@@ -547,16 +586,39 @@ def verify_state(name: str, paths: dict[str, Path], *, allow_short: bool = False
             vol = (sig - np.percentile(sig, 1)) * k + float(np.percentile(ex.volume, 1))
         else:
             vol = np.zeros(len(ex.t))
-        results.append(_judge(name, cond, paths[cond], info, ex, vol, sig, signals.get("control"),
-                              expects.get("control"), pattern, allow_short))
+        results.append(
+            _judge(
+                name,
+                cond,
+                paths[cond],
+                info,
+                ex,
+                vol,
+                sig,
+                signals.get("control"),
+                expects.get("control"),
+                pattern,
+                allow_short,
+            )
+        )
     for r in results:
         r.work_shape, r.raw_pattern = shape, own
     return results
 
 
-def _judge(name: str, cond: str, path: Path, info: VideoInfo, ex: Expected, vol: np.ndarray,
-           raw_signal: np.ndarray | None, control_signal: np.ndarray | None, control_ex: Expected | None,
-           pattern: Pattern | None, allow_short: bool) -> Result:
+def _judge(
+    name: str,
+    cond: str,
+    path: Path,
+    info: VideoInfo,
+    ex: Expected,
+    vol: np.ndarray,
+    raw_signal: np.ndarray | None,
+    control_signal: np.ndarray | None,
+    control_ex: Expected | None,
+    pattern: ChestProjection | None,
+    allow_short: bool,
+) -> Result:
     checks: list[Check] = []
     stim = state(name)
     n = min(len(vol), len(ex.t))
@@ -564,16 +626,43 @@ def _judge(name: str, cond: str, path: Path, info: VideoInfo, ex: Expected, vol:
     seconds = info.frames / info.fps if info.fps else 0.0
     # the file
     playable = info.codec == "h264" and info.pix_fmt.startswith("yuv420p") and info.faststart
-    checks.append(Check("file", playable, f"{info.codec}, {info.pix_fmt.split('(')[0]}, "
-                        + ("moov first" if info.faststart else "moov after mdat (no faststart)")))
+    checks.append(
+        Check(
+            "file",
+            playable,
+            f"{info.codec}, {info.pix_fmt.split('(')[0]}, "
+            + ("moov first" if info.faststart else "moov after mdat (no faststart)"),
+        )
+    )
     full = abs(seconds - stim.duration) <= 0.5 / info.fps
     longer = seconds > stim.duration + 0.5 / info.fps
-    checks.append(Check("length", not longer and (full or allow_short),
-                        f"{seconds:.2f} s of {stim.duration:g} s" + ("" if full else " (a part)")))
+    checks.append(
+        Check(
+            "length",
+            not longer and (full or allow_short),
+            f"{seconds:.2f} s of {stim.duration:g} s" + ("" if full else " (a part)"),
+        )
+    )
     if raw_signal is None or pattern is None or np.std(raw_signal) == 0:
         checks.append(Check("breathing", False, "no motion found in the chest region"))
-        return Result(path, name, cond, info, seconds, pattern.source if pattern else "-", vol,
-                      Rate(None, "no signal"), ex.rate, None, None, [], ex.suspensions, 0.0, checks, ex)
+        return Result(
+            path,
+            name,
+            cond,
+            info,
+            seconds,
+            pattern.source if pattern else "-",
+            vol,
+            Rate(None, "no signal"),
+            ex.rate,
+            None,
+            None,
+            [],
+            ex.suspensions,
+            0.0,
+            checks,
+            ex,
+        )
     # shape
     r = float(np.corrcoef(vol, want)[0, 1]) if np.std(want) > 0 and np.std(vol) > 0 else 0.0
     checks.append(Check("shape", r >= MIN_SHAPE_R, f"r = {r:.2f} with the expected volume (≥ {MIN_SHAPE_R})"))
@@ -584,30 +673,44 @@ def _judge(name: str, cond: str, path: Path, info: VideoInfo, ex: Expected, vol:
         checks.append(Check("rate", True, "no steady breathing at the end: not checked"))
     elif rate.bpm is None:
         measurable = ideal.bpm is not None
-        checks.append(Check("rate", not measurable,
-                            f"not measured: {rate.method}"
-                            + (" (the pattern shows it)" if measurable else "")))
+        checks.append(
+            Check(
+                "rate",
+                not measurable,
+                f"not measured: {rate.method}" + (" (the pattern shows it)" if measurable else ""),
+            )
+        )
     else:
         d = rate.bpm - ex.rate
-        checks.append(Check("rate", abs(d) <= RATE_TOLERANCE,
-                            f"{rate.bpm:.1f} breaths/min ({rate.method}), "
-                            f"expected {ex.rate:.1f} ± {RATE_TOLERANCE:g}"))
+        checks.append(
+            Check(
+                "rate",
+                abs(d) <= RATE_TOLERANCE,
+                f"{rate.bpm:.1f} breaths/min ({rate.method}), expected {ex.rate:.1f} ± {RATE_TOLERANCE:g}",
+            )
+        )
     # still periods
     still = still_periods(t, vol, info.fps)
     ideal_still = still_periods(t, want, info.fps)  # what this instrument sees on the pattern itself
     for sus in ex.suspensions:
         covered = sum(overlap(sus, x) for x in still)
         visible = sum(overlap(sus, x) for x in ideal_still)
-        checks.append(Check("suspension", covered >= MIN_COVER * visible,
-                            f"{sus[0]:.2f}–{sus[1]:.2f} s: still for {covered:.2f} s "
-                            f"(the pattern itself: {visible:.2f} s)"))
+        checks.append(
+            Check(
+                "suspension",
+                covered >= MIN_COVER * visible,
+                f"{sus[0]:.2f}–{sus[1]:.2f} s: still for {covered:.2f} s "
+                f"(the pattern itself: {visible:.2f} s)",
+            )
+        )
     # where the pattern itself is (nearly) still, as this instrument sees it, stillness is allowed
     allowed = runs(t, speed(smooth(want), info.fps) < ALLOWED_SPEED, 0.1)
     for x in still:
         inside = sum(overlap(x, y) for y in allowed)
         if inside < 0.5 * (x[1] - x[0]):
-            checks.append(Check("stillness", False,
-                                f"still {x[0]:.2f}–{x[1]:.2f} s where the pattern breathes"))
+            checks.append(
+                Check("stillness", False, f"still {x[0]:.2f}–{x[1]:.2f} s where the pattern breathes")
+            )
     # amplitude relative to the control
     amp = want_amp = None
     if control_signal is not None and control_ex is not None and spread(control_signal) > 0:
@@ -615,15 +718,36 @@ def _judge(name: str, cond: str, path: Path, info: VideoInfo, ex: Expected, vol:
         want_amp = ex.range / control_ex.range
         if cond == "expressive":
             q = amp / want_amp if want_amp > 0 else math.inf
-            checks.append(Check("amplitude", 1 / AMPLITUDE_FACTOR <= q <= AMPLITUDE_FACTOR,
-                                f"{amp:.2f}× the control, expected {want_amp:.2f}× "
-                                f"(within ×{AMPLITUDE_FACTOR:g})"))
-    return Result(path, name, cond, info, seconds, pattern.source, vol, rate, ex.rate, amp, want_amp,
-                  still, ex.suspensions, r, checks, ex)
+            checks.append(
+                Check(
+                    "amplitude",
+                    1 / AMPLITUDE_FACTOR <= q <= AMPLITUDE_FACTOR,
+                    f"{amp:.2f}× the control, expected {want_amp:.2f}× (within ×{AMPLITUDE_FACTOR:g})",
+                )
+            )
+    return Result(
+        path,
+        name,
+        cond,
+        info,
+        seconds,
+        pattern.source,
+        vol,
+        rate,
+        ex.rate,
+        amp,
+        want_amp,
+        still,
+        ex.suspensions,
+        r,
+        checks,
+        ex,
+    )
 
 
-def verify_folder(folder: str | Path, *, allow_short: bool = False, states: list[str] | None = None,
-                  progress=None) -> list[Result]:
+def verify_folder(
+    folder: str | Path, *, allow_short: bool = False, states: list[str] | None = None, progress=None
+) -> list[Result]:
     """Verify every ``<state>_<condition>.mp4`` in ``folder``; :class:`RenderError` if none.
 
     States whose two videos do not differ (or that lack one) are measured last, with the
@@ -634,7 +758,7 @@ def verify_folder(folder: str | Path, *, allow_short: bool = False, states: list
         videos = {s: v for s, v in videos.items() if s in states}
     if not videos:
         raise RenderError(f"{folder}: no <state>_<condition>.mp4 videos to verify")
-    patterns: dict[tuple[int, int], Pattern] = {}
+    patterns: dict[tuple[int, int], ChestProjection] = {}
     results: dict[str, list[Result]] = {}
     later = []
     for name, paths in videos.items():
@@ -658,8 +782,15 @@ def _periods(xs: list[tuple[float, float]]) -> str:
 
 
 def table(results: list[Result]) -> str:
-    head = ("video", "length", "rate/bpm (want)", "amp×ctrl (want)", "still s (suspensions)", "shape r",
-            "result")
+    head = (
+        "video",
+        "length",
+        "rate/bpm (want)",
+        "amp×ctrl (want)",
+        "still s (suspensions)",
+        "shape r",
+        "result",
+    )
     rows = []
     for r in results:
         rate = "—" if r.rate.bpm is None else f"{r.rate.bpm:.1f}"
@@ -668,8 +799,17 @@ def table(results: list[Result]) -> str:
         wamp = "—" if r.expected_amplitude is None else f"{r.expected_amplitude:.2f}"
         failed = [c for c in r.checks if not c.ok]
         verdict = "ok" if not failed else "FAIL: " + "; ".join(f"{c.name}: {c.detail}" for c in failed)
-        rows.append((r.path.name, f"{r.seconds:.1f} s", f"{rate} ({want})", f"{amp} ({wamp})",
-                     f"{_periods(r.still)} ({_periods(r.suspensions)})", f"{r.shape_r:.2f}", verdict))
+        rows.append(
+            (
+                r.path.name,
+                f"{r.seconds:.1f} s",
+                f"{rate} ({want})",
+                f"{amp} ({wamp})",
+                f"{_periods(r.still)} ({_periods(r.suspensions)})",
+                f"{r.shape_r:.2f}",
+                verdict,
+            )
+        )
     widths = [max(len(h), *(len(row[i]) for row in rows)) for i, h in enumerate(head[:-1])]
     lines = ["  ".join(h.ljust(w) for h, w in zip(head[:-1], widths, strict=True)) + "  " + head[-1]]
     for row in rows:
@@ -701,10 +841,21 @@ def plot_results(results: list[Result], folder: str | Path) -> list[Path]:
         axes = fig.subplots(len(rs), 1, squeeze=False)[:, 0]
         for ax, r in zip(axes, rs, strict=True):
             n = min(len(r.signal), len(r.expect.t))
-            ax.plot(r.expect.t[:n], r.expect.volume[:n] * 100, color="0.55", lw=1.4, ls="--",
-                    label="expected volume")
-            ax.plot(r.expect.t[:n], r.signal[:n] * 100, color="C0" if r.condition == "control" else "C1",
-                    lw=1.8, label="measured from the pixels")
+            ax.plot(
+                r.expect.t[:n],
+                r.expect.volume[:n] * 100,
+                color="0.55",
+                lw=1.4,
+                ls="--",
+                label="expected volume",
+            )
+            ax.plot(
+                r.expect.t[:n],
+                r.signal[:n] * 100,
+                color="C0" if r.condition == "control" else "C1",
+                lw=1.8,
+                label="measured from the pixels",
+            )
             for a, b in r.still:
                 ax.axvspan(a, b, color="C2", alpha=0.18, lw=0)
             for a, b in r.suspensions:
@@ -713,8 +864,11 @@ def plot_results(results: list[Result], folder: str | Path) -> list[Path]:
                 ax.axvline(tt, color="0.7", lw=0.6, ls=":")
             rate = "—" if r.rate.bpm is None else f"{r.rate.bpm:.1f}"
             status = "ok" if r.ok else "FAIL"
-            ax.set_title(f"{r.path.name}: rate {rate} breaths/min, shape r {r.shape_r:.2f} — {status}",
-                         loc="left", fontsize=10)
+            ax.set_title(
+                f"{r.path.name}: rate {rate} breaths/min, shape r {r.shape_r:.2f} — {status}",
+                loc="left",
+                fontsize=10,
+            )
             ax.set_ylabel("volume (%)")
             ax.grid(alpha=0.3)
             ax.legend(loc="upper right", fontsize=8, frameon=False)

@@ -8,8 +8,8 @@ tables, plots and the HTML report (docs/analysis.md explains every statistical d
     study.simulate.simulate(41, seed=0)          # ratings like the paper's (population effects)
 
 Modules: ``data`` (CSV format), ``stats`` (tests), ``table`` (Table 2 layout), ``report`` (plots,
-HTML), ``simulate``, ``paper`` (the published Table 2), ``cli`` (``respira study …``). The heavy
-imports (scipy, statsmodels, matplotlib) happen on first use.
+HTML), ``simulate``, ``paper`` (the published Table 2); the commands are in
+:mod:`respira.cli.study`. The heavy imports (scipy, statsmodels, matplotlib) happen on first use.
 """
 
 from __future__ import annotations
@@ -17,11 +17,15 @@ from __future__ import annotations
 import importlib
 
 _EXPORTS = {
-    "load": ("data", "load"), "DataError": ("data", "DataError"), "StudyData": ("data", "StudyData"),
-    "analyze": ("stats", "analyze"), "Settings": ("stats", "Settings"), "Analysis": ("stats", "Analysis"),
+    "load": ("data", "load"),
+    "DataError": ("data", "DataError"),
+    "StudyData": ("data", "StudyData"),
+    "analyze": ("stats", "analyze"),
+    "Settings": ("stats", "Settings"),
+    "Analysis": ("stats", "Analysis"),
     "TABLE2": ("paper", "TABLE2"),
 }
-_MODULES = ("cli", "data", "paper", "report", "simulate", "stats", "table")
+_MODULES = ("data", "paper", "report", "simulate", "stats", "table")
 
 __all__ = sorted(_EXPORTS) + list(_MODULES)
 

@@ -1,5 +1,7 @@
-"""``python -m respira.study``: the study's command line (see :mod:`respira.study.cli`)."""
+"""``python -m respira.study …``: the same as ``respira study …`` (see :mod:`respira.cli`)."""
 
-from .cli import main
+import sys
 
-raise SystemExit(main(prog="python -m respira.study"))
+from ..cli import main
+
+raise SystemExit(main(["study", *sys.argv[1:]]))

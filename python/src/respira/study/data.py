@@ -21,10 +21,10 @@ from typing import TextIO
 import numpy as np
 
 from ..errors import RespiraError
-from ..library import STATES
+from ..library import CONDITIONS, STATES
 
 COLUMNS = ("participant", "state", "condition", "position", "rating", "response_time_ms", "rated_at")
-CONDITIONS = ("control", "expressive")
+
 RATING_MIN, RATING_MAX = 1, 10
 MAX_LISTED = 20  # problems listed before "… and N more"
 
@@ -94,16 +94,21 @@ class StudyData:
             if r.state == state:
                 by.setdefault(r.participant, {})[r.condition] = r.rating
         ids = tuple(p for p, c in by.items() if len(c) == 2)
-        return Pairs(state, ids, np.array([by[p]["control"] for p in ids], dtype=int),
-                     np.array([by[p]["expressive"] for p in ids], dtype=int))
+        return Pairs(
+            state,
+            ids,
+            np.array([by[p]["control"] for p in ids], dtype=int),
+            np.array([by[p]["expressive"] for p in ids], dtype=int),
+        )
 
     @property
     def incomplete(self) -> tuple[Incomplete, ...]:
         seen: dict[tuple[str, str], list[Rating]] = {}
         for r in self.ratings:
             seen.setdefault((r.participant, r.state), []).append(r)
-        return tuple(Incomplete(p, s, rs[0].condition, rs[0].line)
-                     for (p, s), rs in seen.items() if len(rs) == 1)
+        return tuple(
+            Incomplete(p, s, rs[0].condition, rs[0].line) for (p, s), rs in seen.items() if len(rs) == 1
+        )
 
 
 # ----- reading ----------------------------------------------------------------------------
@@ -146,9 +151,11 @@ def read(stream: TextIO, name: str = "<data>", require_complete: bool = False) -
     if dupes:
         problems.append(f"{name} line 1: column {', '.join(map(repr, dupes))} appears more than once")
     if missing:
-        problems.append(f"{name} line 1: missing column{'s' if len(missing) > 1 else ''} "
-                        f"{', '.join(map(repr, missing))} (the header is {','.join(header)!r}; "
-                        f"expected {','.join(COLUMNS)})")
+        problems.append(
+            f"{name} line 1: missing column{'s' if len(missing) > 1 else ''} "
+            f"{', '.join(map(repr, missing))} (the header is {','.join(header)!r}; "
+            f"expected {','.join(COLUMNS)})"
+        )
     if problems:
         raise DataError(problems)
     index = {c: header.index(c) for c in COLUMNS}
@@ -178,8 +185,9 @@ def read(stream: TextIO, name: str = "<data>", require_complete: bool = False) -
     return StudyData(name, tuple(ratings))
 
 
-def _row(fields: list[str], index: dict[str, int], name: str, line: int,
-         problems: list[str]) -> Rating | None:
+def _row(
+    fields: list[str], index: dict[str, int], name: str, line: int, problems: list[str]
+) -> Rating | None:
     v = {c: fields[i].strip() for c, i in index.items()}
     where = f"{name} line {line}"
     before = len(problems)
@@ -192,19 +200,31 @@ def _row(fields: list[str], index: dict[str, int], name: str, line: int,
     if not _INT.fullmatch(v["position"]) or int(v["position"]) < 1:
         problems.append(f"{where}: position {v['position']!r} is not an integer ≥ 1")
     if not _INT.fullmatch(v["rating"]) or not RATING_MIN <= int(v["rating"]) <= RATING_MAX:
-        kind = "outside 1–10" if _INT.fullmatch(v["rating"]) or re.fullmatch(r"-[0-9]+", v["rating"]) \
+        kind = (
+            "outside 1–10"
+            if _INT.fullmatch(v["rating"]) or re.fullmatch(r"-[0-9]+", v["rating"])
             else "not an integer"
+        )
         problems.append(f"{where}: rating {v['rating']!r} is {kind} (an integer from 1 to 10)")
     if not _INT.fullmatch(v["response_time_ms"]):
         problems.append(f"{where}: response_time_ms {v['response_time_ms']!r} is not an integer ≥ 0")
     rated_at = _parse_time(v["rated_at"])
     if rated_at is None:
-        problems.append(f"{where}: rated_at {v['rated_at']!r} is not an ISO-8601 UTC time "
-                        "(like 2010-03-01T09:15:02.481Z)")
+        problems.append(
+            f"{where}: rated_at {v['rated_at']!r} is not an ISO-8601 UTC time (like 2010-03-01T09:15:02.481Z)"
+        )
     if len(problems) > before:
         return None
-    return Rating(v["participant"], v["state"], v["condition"], int(v["position"]), int(v["rating"]),
-                  int(v["response_time_ms"]), rated_at, line)  # type: ignore[arg-type]
+    return Rating(
+        v["participant"],
+        v["state"],
+        v["condition"],
+        int(v["position"]),
+        int(v["rating"]),
+        int(v["response_time_ms"]),
+        rated_at,
+        line,
+    )  # type: ignore[arg-type]
 
 
 def _cross_checks(ratings: list[Rating], name: str, require_complete: bool) -> list[str]:
@@ -214,21 +234,27 @@ def _cross_checks(ratings: list[Rating], name: str, require_complete: bool) -> l
     for r in ratings:
         key = (r.participant, r.state, r.condition)
         if key in first:
-            problems.append(f"{name} line {r.line}: duplicate rating of participant {r.participant!r}, "
-                            f"{r.state}, {r.condition} (first on line {first[key].line})")
+            problems.append(
+                f"{name} line {r.line}: duplicate rating of participant {r.participant!r}, "
+                f"{r.state}, {r.condition} (first on line {first[key].line})"
+            )
         else:
             first[key] = r
         pkey = (r.participant, r.position)
         if pkey in position:
-            problems.append(f"{name} line {r.line}: position {r.position} of participant "
-                            f"{r.participant!r} is already used on line {position[pkey].line}")
+            problems.append(
+                f"{name} line {r.line}: position {r.position} of participant "
+                f"{r.participant!r} is already used on line {position[pkey].line}"
+            )
         else:
             position[pkey] = r
     if require_complete and not problems:
         for inc in StudyData(name, tuple(ratings)).incomplete:
             other = CONDITIONS[1 - CONDITIONS.index(inc.present)]
-            problems.append(f"{name} line {inc.line}: participant {inc.participant!r} rated {inc.state} "
-                            f"{inc.present} but not {other} (incomplete pair)")
+            problems.append(
+                f"{name} line {inc.line}: participant {inc.participant!r} rated {inc.state} "
+                f"{inc.present} but not {other} (incomplete pair)"
+            )
     return problems
 
 
@@ -244,5 +270,14 @@ def write(ratings: Iterable[Rating], stream: TextIO) -> None:
     w = csv.writer(stream, lineterminator="\n")
     w.writerow(COLUMNS)
     for r in ratings:
-        w.writerow((r.participant, r.state, r.condition, r.position, r.rating, r.response_time_ms,
-                    format_time(r.rated_at)))
+        w.writerow(
+            (
+                r.participant,
+                r.state,
+                r.condition,
+                r.position,
+                r.rating,
+                r.response_time_ms,
+                format_time(r.rated_at),
+            )
+        )

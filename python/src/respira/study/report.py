@@ -36,7 +36,7 @@ def _p_text(p: float) -> str:
 def test_text(res: StateResult) -> str:
     """A one-line summary of the reported test: statistic, p, r and n."""
     if res.test == "t":
-        return (f"t({res.ttest.df}) = {res.ttest.t:.2f}, {_p_text(res.p)}, r = {res.r:.3f} (n = {res.n})")
+        return f"t({res.ttest.df}) = {res.ttest.t:.2f}, {_p_text(res.p)}, r = {res.r:.3f} (n = {res.n})"
     if res.test == "wilcoxon":
         w = res.wilcoxon
         return f"Wilcoxon Z = {w.z:.2f}, {_p_text(res.p)}, r = {res.r:.3f} (n = {res.n}, N for r = {w.r_n})"
@@ -54,24 +54,52 @@ def _slopegraph(ax, res: StateResult, compact: bool = False) -> None:
     kmax = max(pairs.values(), default=1)
     for (c, e), k in sorted(pairs.items(), key=lambda item: item[1]):
         colour = UP if e > c else DOWN if e < c else SAME
-        ax.plot([0.1, 0.9], [c, e], color=colour, alpha=0.5, lw=0.5 + (4.0 if compact else 6.0) * k / kmax,
-                solid_capstyle="round", zorder=2)
+        ax.plot(
+            [0.1, 0.9],
+            [c, e],
+            color=colour,
+            alpha=0.5,
+            lw=0.5 + (4.0 if compact else 6.0) * k / kmax,
+            solid_capstyle="round",
+            zorder=2,
+        )
     for x, values in ((0.1, res.control), (0.9, res.expressive)):
         counts = Counter(values.tolist())
         if counts:
             cmax = max(counts.values())
-            ax.scatter([x] * len(counts), list(counts), s=[8 + 90 * v / cmax for v in counts.values()],
-                       color="#333333", zorder=3, linewidths=0)
+            ax.scatter(
+                [x] * len(counts),
+                list(counts),
+                s=[8 + 90 * v / cmax for v in counts.values()],
+                color="#333333",
+                zorder=3,
+                linewidths=0,
+            )
     means = []
     for x, values in ((-0.12, res.control), (1.12, res.expressive)):
         m, h = _mean_ci(values)
         means.append(m)
         if math.isfinite(m):
-            ax.errorbar([x], [m], yerr=[[h if math.isfinite(h) else 0]], fmt="D", color="black",
-                        ms=4 if compact else 6, capsize=3, lw=1.4, zorder=5)
+            ax.errorbar(
+                [x],
+                [m],
+                yerr=[[h if math.isfinite(h) else 0]],
+                fmt="D",
+                color="black",
+                ms=4 if compact else 6,
+                capsize=3,
+                lw=1.4,
+                zorder=5,
+            )
     if all(math.isfinite(m) for m in means):  # the change of the mean, drawn over the pairs
-        ax.plot([-0.12, 1.12], means, color="black", lw=2.0, zorder=4,
-                path_effects=[patheffects.withStroke(linewidth=4.5, foreground="white")])
+        ax.plot(
+            [-0.12, 1.12],
+            means,
+            color="black",
+            lw=2.0,
+            zorder=4,
+            path_effects=[patheffects.withStroke(linewidth=4.5, foreground="white")],
+        )
     ax.set_xlim(-0.3, 1.3)
     ax.set_ylim(0.5, 10.5)
     ax.set_xticks([0.1, 0.9], ["control", "expressive"])
@@ -98,16 +126,24 @@ def plot_state(res: StateResult, path: Path) -> Path:
     left.legend(loc="lower center", bbox_to_anchor=(0.5, -0.32), ncol=2, fontsize=8, frameon=False)
     values = np.arange(-9, 10)
     counts = np.array([np.sum(d == v) for v in values])
-    right.bar(values, counts, width=0.8, zorder=2,
-              color=[UP if v > 0 else DOWN if v < 0 else SAME for v in values])
+    right.bar(
+        values, counts, width=0.8, zorder=2, color=[UP if v > 0 else DOWN if v < 0 else SAME for v in values]
+    )
     m, h = _mean_ci(d.astype(float))
     if math.isfinite(m):
         top = max(counts.max(), 1)
         if math.isfinite(h):
             right.axvspan(m - h, m + h, color="black", alpha=0.08, zorder=1)
         right.axvline(m, color="black", lw=1.4, zorder=3)
-        right.text(m, top * 1.04, f" mean {m:+.2f}".replace("-", "−"), ha="left", va="bottom", fontsize=9,
-                   bbox={"facecolor": "white", "edgecolor": "none", "pad": 1.0})
+        right.text(
+            m,
+            top * 1.04,
+            f" mean {m:+.2f}".replace("-", "−"),
+            ha="left",
+            va="bottom",
+            fontsize=9,
+            bbox={"facecolor": "white", "edgecolor": "none", "pad": 1.0},
+        )
         right.set_ylim(0, top * 1.15)
     right.axvline(0, color="#555555", lw=0.8, ls=":", zorder=3)
     lo = min(-3, int(d.min()) - 1) if len(d) else -3
@@ -133,15 +169,21 @@ def plot_overview(analysis: Analysis, path: Path) -> Path:
     for ax, res in zip(axes.ravel(), analysis.results, strict=True):
         _slopegraph(ax, res, compact=True)
         mk = table.marks(res, alpha)
-        ax.set_title(f"{res.state.capitalize()} {mk}\n{table.num(res.p, 3)} ({table.num(res.r, 3)})",
-                     fontsize=10, fontweight="bold" if res.significant(alpha) else "normal")
+        ax.set_title(
+            f"{res.state.capitalize()} {mk}\n{table.num(res.p, 3)} ({table.num(res.r, 3)})",
+            fontsize=10,
+            fontweight="bold" if res.significant(alpha) else "normal",
+        )
         ax.tick_params(labelsize=8)
     for ax in axes[:, 0]:
         ax.set_ylabel("rating")
     n = table.common_n(analysis)
-    fig.suptitle(f"Paired ratings per state ({'N = ' + str(n) if n is not None else 'n varies'}; "
-                 f"line width ∝ participants; blue: expressive higher, vermilion: lower, grey: equal; "
-                 f"black: means, 95 % CIs and their change). Title: Sig. 2-sd (r).", fontsize=11)
+    fig.suptitle(
+        f"Paired ratings per state ({'N = ' + str(n) if n is not None else 'n varies'}; "
+        f"line width ∝ participants; blue: expressive higher, vermilion: lower, grey: equal; "
+        f"black: means, 95 % CIs and their change). Title: Sig. 2-sd (r).",
+        fontsize=11,
+    )
     fig.savefig(path)
     return path
 
@@ -172,7 +214,8 @@ DETAIL_NOTE = (
     "tie-corrected variance, no continuity correction), signed + when expressive ranks higher; "
     "Holm p: adjusted across the {tests} tests; CI: t-based 95 % CI of the mean difference; power: the "
     "pairs a two-sided test at α = {alpha:g} needs for {power:.0%} power at the observed dz "
-    "(Wilcoxon: the t-test's n divided by 3/π).")
+    "(Wilcoxon: the t-test's n divided by 3/π)."
+)
 
 
 def _png(path: Path) -> str:
@@ -186,8 +229,10 @@ def _e(text: object) -> str:
 def _grid_html(rows: list[list[str]], cls: str = "") -> str:
     head = "".join(f"<th>{_e(c)}</th>" for c in rows[0])
     body = "".join("<tr>" + "".join(f"<td>{_e(c)}</td>" for c in row) + "</tr>" for row in rows[1:])
-    return (f'<div class="scroll"><table class="grid {cls}"><thead><tr>{head}</tr></thead>'
-            f"<tbody>{body}</tbody></table></div>")
+    return (
+        f'<div class="scroll"><table class="grid {cls}"><thead><tr>{head}</tr></thead>'
+        f"<tbody>{body}</tbody></table></div>"
+    )
 
 
 def _versions() -> str:
@@ -195,42 +240,57 @@ def _versions() -> str:
     import scipy
     import statsmodels
 
-    return (f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
-            f"statsmodels {statsmodels.__version__}, matplotlib {matplotlib.__version__}")
+    return (
+        f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
+        f"statsmodels {statsmodels.__version__}, matplotlib {matplotlib.__version__}"
+    )
 
 
 def _table2_html(analysis: Analysis) -> str:
-    body = "".join(f"<tr><td>{_e(name)}{f'<sup>{_e(mk)}</sup>' if mk else ''}</td><td>{_e(c)}</td>"
-                   f"<td>{_e(e)}</td><td>{_e(sig)}</td></tr>"
-                   for name, mk, c, e, sig in table.table2_rows(analysis))
+    body = "".join(
+        f"<tr><td>{_e(name)}{f'<sup>{_e(mk)}</sup>' if mk else ''}</td><td>{_e(c)}</td>"
+        f"<td>{_e(e)}</td><td>{_e(sig)}</td></tr>"
+        for name, mk, c, e, sig in table.table2_rows(analysis)
+    )
     heads = "".join(f"<th>{_e(h)}</th>" for h in table.TABLE2_HEADER)
     notes = "<br>".join(f"<sup>{_e(n[0])}</sup>{_e(n[1:])}" for n in table.footnotes(analysis))
-    return (f'<table class="t2"><caption>{_e(table.caption(analysis))}</caption>'
-            f"<thead><tr>{heads}</tr></thead><tbody>{body}</tbody></table>\n<p class=\"notes\">{notes}</p>")
+    return (
+        f'<table class="t2"><caption>{_e(table.caption(analysis))}</caption>'
+        f'<thead><tr>{heads}</tr></thead><tbody>{body}</tbody></table>\n<p class="notes">{notes}</p>'
+    )
 
 
 def _incomplete_html(analysis: Analysis) -> str:
     if not analysis.incomplete:
         return ""
-    items = "".join(f"<li>{_e(i.participant)}: {_e(i.state)} has only {_e(i.present)} (line {i.line})</li>"
-                    for i in analysis.incomplete)
-    return (f'<div class="warn"><b>{len(analysis.incomplete)} incomplete pair(s)</b>, each left out of '
-            f"that state's test only (n per state in the detail table):<ul>{items}</ul></div>")
+    items = "".join(
+        f"<li>{_e(i.participant)}: {_e(i.state)} has only {_e(i.present)} (line {i.line})</li>"
+        for i in analysis.incomplete
+    )
+    return (
+        f'<div class="warn"><b>{len(analysis.incomplete)} incomplete pair(s)</b>, each left out of '
+        f"that state's test only (n per state in the detail table):<ul>{items}</ul></div>"
+    )
 
 
 def _settings_html(s) -> str:
     text = f"test choice <code>{s.test}</code>"
     if s.test == "auto":
         text += f" by <code>{s.normality}</code> at α = {s.alpha:g}"
-    return (text + f"; Wilcoxon r with <code>{s.n_for_r}</code> N; Lilliefors p <code>{s.lilliefors_p}</code>"
-            f"; power target {s.power:.0%} at α = {s.alpha:g} (two-sided)")
+    return (
+        text + f"; Wilcoxon r with <code>{s.n_for_r}</code> N; Lilliefors p <code>{s.lilliefors_p}</code>"
+        f"; power target {s.power:.0%} at α = {s.alpha:g} (two-sided)"
+    )
 
 
 def html_report(analysis: Analysis, plots: dict[str, Path], source_sha256: str | None) -> str:
     """The self-contained report (plots embedded as data URIs)."""
     s = analysis.settings
-    figures = "".join(f'<h3>{_e(state.capitalize())}</h3><img alt="{_e(state)}: paired ratings" '
-                      f'src="{_png(path)}">' for state, path in plots.items() if state != "all")
+    figures = "".join(
+        f'<h3>{_e(state.capitalize())}</h3><img alt="{_e(state)}: paired ratings" src="{_png(path)}">'
+        for state, path in plots.items()
+        if state != "all"
+    )
     source = _e(analysis.source)
     if source_sha256:
         source += f" (SHA-256 <code>{source_sha256}</code>)"
@@ -247,7 +307,7 @@ Difference = expressive − control. Every statistical decision is explained in
 {_incomplete_html(analysis)}
 {_table2_html(analysis)}
 <h2>Paired ratings</h2>
-<img alt="all states: paired ratings" src="{_png(plots['all'])}">
+<img alt="all states: paired ratings" src="{_png(plots["all"])}">
 <h2>Details</h2>
 <p class="notes">{_e(note)}</p>
 {_grid_html(table.detail_rows(analysis), "details")}
@@ -266,9 +326,12 @@ def write_outputs(analysis: Analysis, out_dir: Path) -> list[Path]:
     plot_dir = out_dir / "plots"
     plot_dir.mkdir(exist_ok=True)
     written = []
-    for name, text in (("table2.md", table.markdown(analysis)), ("table2.csv", table.table2_csv(analysis)),
-                       ("results.csv", table.results_csv(analysis)),
-                       ("report.md", table.markdown_report(analysis))):
+    for name, text in (
+        ("table2.md", table.markdown(analysis)),
+        ("table2.csv", table.table2_csv(analysis)),
+        ("results.csv", table.results_csv(analysis)),
+        ("report.md", table.markdown_report(analysis)),
+    ):
         path = out_dir / name
         path.write_text(text, encoding="utf-8")
         written.append(path)

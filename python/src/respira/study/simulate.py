@@ -59,6 +59,7 @@ def moments(probs: np.ndarray) -> tuple[float, float]:
 
 def solve_marginal(mean: float, sd: float) -> tuple[float, float]:
     """The latent (mu, sigma) whose discretised rating has exactly this mean and SD."""
+
     def residual(v: np.ndarray) -> np.ndarray:
         m, s = moments(rating_probs(v[0], math.exp(v[1])))
         return np.array([m - mean, s - sd])
@@ -97,8 +98,15 @@ def paired_moments(joint: np.ndarray) -> dict[str, float]:
     dvals = np.arange(-9, 10)
     dm = float(d @ dvals)
     dsd = float(math.sqrt(max(d @ (dvals - dm) ** 2, 0.0)))
-    return {"control_mean": mc, "control_sd": sc, "expressive_mean": me, "expressive_sd": se,
-            "corr": cov / (sc * se), "diff_mean": dm, "diff_sd": dsd}
+    return {
+        "control_mean": mc,
+        "control_sd": sc,
+        "expressive_mean": me,
+        "expressive_sd": se,
+        "corr": cov / (sc * se),
+        "diff_mean": dm,
+        "diff_sd": dsd,
+    }
 
 
 def wilcoxon_r_limit(joint: np.ndarray, n_for_r: str = "pairs") -> float:
@@ -119,7 +127,7 @@ def wilcoxon_r_limit(joint: np.ndarray, n_for_r: str = "pairs") -> float:
     p_pos = np.divide(pos, pos + neg, out=np.zeros(9), where=(pos + neg) > 0)
     below = np.concatenate(([0.0], np.cumsum(share)[:-1]))
     s = float(np.sum(share * p_pos * (below + share / 2)))
-    limit = (s - 0.25) / math.sqrt(1 / 12 - float(np.sum(share ** 3)) / 48)
+    limit = (s - 0.25) / math.sqrt(1 / 12 - float(np.sum(share**3)) / 48)
     scale = {"nonzero": 1.0, "pairs": math.sqrt(1.0 - p0), "observations": math.sqrt((1.0 - p0) / 2)}
     return limit * scale[n_for_r]
 
@@ -189,6 +197,7 @@ def population() -> dict[str, Population]:
 
             value = _solve_rho(diff_sd, -target_sd)
         else:
+
             def wil(r, m=(mc, sc, me, se), sign=row.direction):
                 return sign * wilcoxon_r_limit(joint_probs(*m, r))
 
@@ -218,7 +227,7 @@ def draw_ratings(participants: int, seed: int | None = 0) -> dict[str, np.ndarra
         p = pops[state]
         z = np.random.default_rng(ss).standard_normal((participants, 2))
         xc = z[:, 0]
-        xe = p.rho * z[:, 0] + math.sqrt(1.0 - p.rho ** 2) * z[:, 1]
+        xe = p.rho * z[:, 0] + math.sqrt(1.0 - p.rho**2) * z[:, 1]
         rc = 1 + np.searchsorted(CUTS, p.control_mu + p.control_sigma * xc)
         re = 1 + np.searchsorted(CUTS, p.expressive_mu + p.expressive_sigma * xe)
         out[state] = np.stack([rc, re], axis=1).astype(int)
@@ -243,15 +252,27 @@ def simulate(participants: int, seed: int | None = 0) -> list[Rating]:
                 position += 1
                 rt = int(round(float(order_rng.lognormal(math.log(9000.0), 0.35))))
                 clock += dt.timedelta(milliseconds=rt + 1000)
-                rows.append(Rating(pid, state, CONDITIONS[c], position, int(ratings[state][i, c]), rt,
-                                   clock.replace(microsecond=clock.microsecond // 1000 * 1000), 0))
+                rows.append(
+                    Rating(
+                        pid,
+                        state,
+                        CONDITIONS[c],
+                        position,
+                        int(ratings[state][i, c]),
+                        rt,
+                        clock.replace(microsecond=clock.microsecond // 1000 * 1000),
+                        0,
+                    )
+                )
     return rows
 
 
 def parameters_table() -> str:
     """A Markdown table of the calibrated populations (what ``simulate --parameters`` prints)."""
-    head = ("| state | test | latent μ (SD) control | latent μ (SD) expressive | latent ρ | ρ from | "
-            "mean (SD) control | mean (SD) expressive | rating corr | dz | population r | published r |")
+    head = (
+        "| state | test | latent μ (SD) control | latent μ (SD) expressive | latent ρ | ρ from | "
+        "mean (SD) control | mean (SD) expressive | rating corr | dz | population r | published r |"
+    )
     lines = [head, "|" + "---|" * 12]
     for state, p in population().items():
         row = TABLE2[state]
@@ -261,5 +282,6 @@ def parameters_table() -> str:
             f"{p.expressive_mu:.3f} ({p.expressive_sigma:.3f}) | {p.rho:.4f} | {p.source} | "
             f"{m['control_mean']:.3f} ({m['control_sd']:.3f}) | {m['expressive_mean']:.3f} "
             f"({m['expressive_sd']:.3f}) | {m['corr']:.4f} | {p.dz:+.4f} | {abs(p.r(row.test)):.4f} | "
-            f"{row.r:.3f} |")
+            f"{row.r:.3f} |"
+        )
     return "\n".join(lines) + "\n"

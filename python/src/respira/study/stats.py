@@ -52,8 +52,12 @@ class Settings:
     power: float = 0.8
 
     def __post_init__(self):
-        for name, allowed in (("test", TESTS), ("normality", NORMALITY), ("n_for_r", N_FOR_R),
-                              ("lilliefors_p", LILLIEFORS_P)):
+        for name, allowed in (
+            ("test", TESTS),
+            ("normality", NORMALITY),
+            ("n_for_r", N_FOR_R),
+            ("lilliefors_p", LILLIEFORS_P),
+        ):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} must be one of {', '.join(allowed)}, not {getattr(self, name)!r}")
         for name in ("alpha", "power"):
@@ -161,8 +165,9 @@ def participants_for_power(dz: float, test: str, alpha: float, power: float) -> 
     """
     if not math.isfinite(dz) or dz == 0:
         return None
-    n = float(TTestPower().solve_power(effect_size=abs(dz), alpha=alpha, power=power,
-                                       alternative="two-sided"))
+    n = float(
+        TTestPower().solve_power(effect_size=abs(dz), alpha=alpha, power=power, alternative="two-sided")
+    )
     if test == "wilcoxon":
         n /= WILCOXON_ARE
     return max(2, math.ceil(n - 1e-9))
@@ -215,22 +220,27 @@ def _sd(x: np.ndarray) -> float:
     return float(np.std(x, ddof=1)) if len(x) > 1 else NAN
 
 
-def _choose(settings: Settings, state: str, nc: Normality, ne: Normality, t: TTest,
-            w: Wilcoxon) -> tuple[str, str]:
+def _choose(
+    settings: Settings, state: str, nc: Normality, ne: Normality, t: TTest, w: Wilcoxon
+) -> tuple[str, str]:
     if settings.test == "paper":
         test, reason = TABLE2[state].test, "the paper's choice (Table 2)"
     elif settings.test in ("t", "wilcoxon"):
         test, reason = settings.test, "forced (--test)"
     else:
-        name = {"ks": "Lilliefors K-S", "ks-uncorrected": "uncorrected K-S",
-                "sw": "Shapiro-Wilk"}[settings.normality]
+        name = {"ks": "Lilliefors K-S", "ks-uncorrected": "uncorrected K-S", "sw": "Shapiro-Wilk"}[
+            settings.normality
+        ]
         key = {"ks": "ks_p", "ks-uncorrected": "ks_p_uncorrected", "sw": "sw_p"}[settings.normality]
         failed = []
         for condition, nm in (("control", nc), ("expressive", ne)):
             if not nm.passes(settings.normality, settings.alpha):
                 p = getattr(nm, key)
-                failed.append(f"{condition} p = {p:.3f} < {settings.alpha:g}" if math.isfinite(p)
-                              else f"{condition} not computable")
+                failed.append(
+                    f"{condition} p = {p:.3f} < {settings.alpha:g}"
+                    if math.isfinite(p)
+                    else f"{condition} not computable"
+                )
         if failed:
             test, reason = "wilcoxon", f"{name}: {', '.join(failed)}"
         else:
@@ -242,26 +252,49 @@ def _choose(settings: Settings, state: str, nc: Normality, ne: Normality, t: TTe
     return test, reason
 
 
-def analyze_state(state: str, participants: tuple[str, ...], control: np.ndarray, expressive: np.ndarray,
-                  settings: Settings = Settings()) -> StateResult:
+def analyze_state(
+    state: str,
+    participants: tuple[str, ...],
+    control: np.ndarray,
+    expressive: np.ndarray,
+    settings: Settings = Settings(),
+) -> StateResult:
     n = len(control)
     d = expressive.astype(float) - control.astype(float)
     nc = normality(control, settings.lilliefors_p)
     ne = normality(expressive, settings.lilliefors_p)
     t = paired_t(control, expressive)
-    w = wilcoxon_spss(control, expressive, settings.n_for_r) if n else Wilcoxon(
-        NAN, NAN, 0.0, 0.0, 0, 0, NAN, 0)
+    w = (
+        wilcoxon_spss(control, expressive, settings.n_for_r)
+        if n
+        else Wilcoxon(NAN, NAN, 0.0, 0.0, 0, 0, NAN, 0)
+    )
     test, reason = _choose(settings, state, nc, ne, t, w)
     if n == 0:
         test, reason = "", "no complete pairs"
     diff_sd = _sd(d)
     dz = float(d.mean() / diff_sd) if n > 1 and diff_sd > 0 else NAN
     return StateResult(
-        state, n, participants, control, expressive,
-        float(control.mean()) if n else NAN, _sd(control),
-        float(expressive.mean()) if n else NAN, _sd(expressive),
-        nc, ne, t, w, test, reason, float(d.mean()) if n else NAN, diff_sd, dz,
-        participants_for_power(dz, test or "t", settings.alpha, settings.power))
+        state,
+        n,
+        participants,
+        control,
+        expressive,
+        float(control.mean()) if n else NAN,
+        _sd(control),
+        float(expressive.mean()) if n else NAN,
+        _sd(expressive),
+        nc,
+        ne,
+        t,
+        w,
+        test,
+        reason,
+        float(d.mean()) if n else NAN,
+        diff_sd,
+        dz,
+        participants_for_power(dz, test or "t", settings.alpha, settings.power),
+    )
 
 
 @dataclass(frozen=True)

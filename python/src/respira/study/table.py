@@ -47,33 +47,45 @@ def table2_rows(analysis: Analysis) -> list[tuple[str, str, str, str, str]]:
     rows = []
     for r in analysis.results:
         name = _name(r.state) + ("" if n is not None else f" (n = {r.n})")
-        rows.append((name, marks(r, alpha), f"{num(r.control_mean)} ({num(r.control_sd)})",
-                     f"{num(r.expressive_mean)} ({num(r.expressive_sd)})",
-                     f"{num(r.p, 3)} ({num(r.r, 3)})"))
+        rows.append(
+            (
+                name,
+                marks(r, alpha),
+                f"{num(r.control_mean)} ({num(r.control_sd)})",
+                f"{num(r.expressive_mean)} ({num(r.expressive_sd)})",
+                f"{num(r.p, 3)} ({num(r.r, 3)})",
+            )
+        )
     return rows
 
 
 def caption(analysis: Analysis) -> str:
     n = common_n(analysis)
     size = f"N = {n}" if n is not None else f"N = {analysis.participants} participants; n per state as shown"
-    return (f"Table 2. Descriptive statistics, statistical significance and effect sizes for all the "
-            f"affective states ({size}; {analysis.source}).")
+    return (
+        f"Table 2. Descriptive statistics, statistical significance and effect sizes for all the "
+        f"affective states ({size}; {analysis.source})."
+    )
 
 
 def footnotes(analysis: Analysis) -> list[str]:
     s = analysis.settings
-    n_text = {"pairs": "N = the pairs tested", "nonzero": "N = the pairs with a non-zero difference",
-              "observations": "N = 2 × the pairs tested"}[s.n_for_r]
-    return [f"*Significant difference, p < {s.alpha:g} (two-sided, not adjusted; Holm-adjusted p in the "
-            f"detail table).",
-            "aDependent t-test used to calculate significance; r = √(t²/(t²+df)).",
-            f"bWilcoxon Signed Ranks test used to calculate significance; r = |Z|/√N, {n_text}."]
+    n_text = {
+        "pairs": "N = the pairs tested",
+        "nonzero": "N = the pairs with a non-zero difference",
+        "observations": "N = 2 × the pairs tested",
+    }[s.n_for_r]
+    return [
+        f"*Significant difference, p < {s.alpha:g} (two-sided, not adjusted; Holm-adjusted p in the "
+        f"detail table).",
+        "aDependent t-test used to calculate significance; r = √(t²/(t²+df)).",
+        f"bWilcoxon Signed Ranks test used to calculate significance; r = |Z|/√N, {n_text}.",
+    ]
 
 
 def markdown(analysis: Analysis) -> str:
     """Table 2 in Markdown (marks as ``<sup>``, as in the paper)."""
-    lines = [f"**{caption(analysis)}**", "", "| " + " | ".join(TABLE2_HEADER) + " |",
-             "|---|---:|---:|---:|"]
+    lines = [f"**{caption(analysis)}**", "", "| " + " | ".join(TABLE2_HEADER) + " |", "|---|---:|---:|---:|"]
     for name, mk, c, e, sig in table2_rows(analysis):
         lines.append(f"| {name}{f'<sup>{mk}</sup>' if mk else ''} | {c} | {e} | {sig} |")
     lines.append("")
@@ -93,13 +105,50 @@ def table2_csv(analysis: Analysis) -> str:
 
 
 RESULT_COLUMNS = (
-    "state", "n", "control_mean", "control_sd", "expressive_mean", "expressive_sd",
-    "control_ks_d", "control_ks_p", "control_ks_p_uncorrected", "control_sw_w", "control_sw_p",
-    "expressive_ks_d", "expressive_ks_p", "expressive_ks_p_uncorrected", "expressive_sw_w", "expressive_sw_p",
-    "test", "reason", "t", "df", "t_p", "t_r", "wilcoxon_z", "wilcoxon_p", "wilcoxon_r", "wilcoxon_r_n",
-    "t_plus", "t_minus", "n_nonzero", "n_zero", "p", "p_holm", "r", "significant",
-    "diff_mean", "diff_sd", "diff_ci95_low", "diff_ci95_high", "dz", "n_for_power",
-    "paper_test", "paper_p", "paper_r")
+    "state",
+    "n",
+    "control_mean",
+    "control_sd",
+    "expressive_mean",
+    "expressive_sd",
+    "control_ks_d",
+    "control_ks_p",
+    "control_ks_p_uncorrected",
+    "control_sw_w",
+    "control_sw_p",
+    "expressive_ks_d",
+    "expressive_ks_p",
+    "expressive_ks_p_uncorrected",
+    "expressive_sw_w",
+    "expressive_sw_p",
+    "test",
+    "reason",
+    "t",
+    "df",
+    "t_p",
+    "t_r",
+    "wilcoxon_z",
+    "wilcoxon_p",
+    "wilcoxon_r",
+    "wilcoxon_r_n",
+    "t_plus",
+    "t_minus",
+    "n_nonzero",
+    "n_zero",
+    "p",
+    "p_holm",
+    "r",
+    "significant",
+    "diff_mean",
+    "diff_sd",
+    "diff_ci95_low",
+    "diff_ci95_high",
+    "dz",
+    "n_for_power",
+    "paper_test",
+    "paper_p",
+    "paper_r",
+)
 
 
 def results_rows(analysis: Analysis) -> list[dict[str, object]]:
@@ -107,23 +156,53 @@ def results_rows(analysis: Analysis) -> list[dict[str, object]]:
     for r in analysis.results:
         nc, ne, t, w = r.control_normality, r.expressive_normality, r.ttest, r.wilcoxon
         paper = TABLE2[r.state]
-        rows.append({
-            "state": r.state, "n": r.n, "control_mean": r.control_mean, "control_sd": r.control_sd,
-            "expressive_mean": r.expressive_mean, "expressive_sd": r.expressive_sd,
-            "control_ks_d": nc.ks_d, "control_ks_p": nc.ks_p, "control_ks_p_uncorrected": nc.ks_p_uncorrected,
-            "control_sw_w": nc.sw_w, "control_sw_p": nc.sw_p,
-            "expressive_ks_d": ne.ks_d, "expressive_ks_p": ne.ks_p,
-            "expressive_ks_p_uncorrected": ne.ks_p_uncorrected,
-            "expressive_sw_w": ne.sw_w, "expressive_sw_p": ne.sw_p,
-            "test": r.test, "reason": r.reason, "t": t.t, "df": t.df, "t_p": t.p, "t_r": t.r,
-            "wilcoxon_z": w.z, "wilcoxon_p": w.p, "wilcoxon_r": w.r, "wilcoxon_r_n": w.r_n,
-            "t_plus": w.t_plus, "t_minus": w.t_minus, "n_nonzero": w.n_nonzero, "n_zero": w.n_zero,
-            "p": r.p, "p_holm": r.p_holm, "r": r.r, "significant": r.significant(analysis.settings.alpha),
-            "diff_mean": r.diff_mean, "diff_sd": r.diff_sd, "diff_ci95_low": t.ci_low,
-            "diff_ci95_high": t.ci_high, "dz": r.dz,
-            "n_for_power": "" if r.n_for_power is None else r.n_for_power,
-            "paper_test": paper.test, "paper_p": paper.p, "paper_r": paper.r,
-        })
+        rows.append(
+            {
+                "state": r.state,
+                "n": r.n,
+                "control_mean": r.control_mean,
+                "control_sd": r.control_sd,
+                "expressive_mean": r.expressive_mean,
+                "expressive_sd": r.expressive_sd,
+                "control_ks_d": nc.ks_d,
+                "control_ks_p": nc.ks_p,
+                "control_ks_p_uncorrected": nc.ks_p_uncorrected,
+                "control_sw_w": nc.sw_w,
+                "control_sw_p": nc.sw_p,
+                "expressive_ks_d": ne.ks_d,
+                "expressive_ks_p": ne.ks_p,
+                "expressive_ks_p_uncorrected": ne.ks_p_uncorrected,
+                "expressive_sw_w": ne.sw_w,
+                "expressive_sw_p": ne.sw_p,
+                "test": r.test,
+                "reason": r.reason,
+                "t": t.t,
+                "df": t.df,
+                "t_p": t.p,
+                "t_r": t.r,
+                "wilcoxon_z": w.z,
+                "wilcoxon_p": w.p,
+                "wilcoxon_r": w.r,
+                "wilcoxon_r_n": w.r_n,
+                "t_plus": w.t_plus,
+                "t_minus": w.t_minus,
+                "n_nonzero": w.n_nonzero,
+                "n_zero": w.n_zero,
+                "p": r.p,
+                "p_holm": r.p_holm,
+                "r": r.r,
+                "significant": r.significant(analysis.settings.alpha),
+                "diff_mean": r.diff_mean,
+                "diff_sd": r.diff_sd,
+                "diff_ci95_low": t.ci_low,
+                "diff_ci95_high": t.ci_high,
+                "dz": r.dz,
+                "n_for_power": "" if r.n_for_power is None else r.n_for_power,
+                "paper_test": paper.test,
+                "paper_p": paper.p,
+                "paper_r": paper.r,
+            }
+        )
     return rows
 
 
@@ -154,39 +233,87 @@ def _p_ks(p: float) -> str:
 
 def detail_rows(analysis: Analysis) -> list[list[str]]:
     power = f"n for {analysis.settings.power:.0%} power"
-    head = ["State", "n", "Test", "Why", "K-S D (p) control", "K-S D (p) expressive",
-            "S-W W (p) control", "S-W W (p) expressive", "t (df)", "Z", "T+ / T−", "zeros",
-            "p", "Holm p", "r (N)", "Δ mean [95 % CI]", "dz", power]
+    head = [
+        "State",
+        "n",
+        "Test",
+        "Why",
+        "K-S D (p) control",
+        "K-S D (p) expressive",
+        "S-W W (p) control",
+        "S-W W (p) expressive",
+        "t (df)",
+        "Z",
+        "T+ / T−",
+        "zeros",
+        "p",
+        "Holm p",
+        "r (N)",
+        "Δ mean [95 % CI]",
+        "dz",
+        power,
+    ]
     rows = [head]
     for r in analysis.results:
         nc, ne, t, w = r.control_normality, r.expressive_normality, r.ttest, r.wilcoxon
         r_n = f"{t.df} df" if r.test == "t" else f"N = {w.r_n}" if r.test == "wilcoxon" else ""
-        rows.append([
-            _name(r.state), str(r.n), {"t": "t-test (a)", "wilcoxon": "Wilcoxon (b)", "": "–"}[r.test],
-            r.reason,
-            f"{num(nc.ks_d, 3)} ({_p_ks(nc.ks_p)})", f"{num(ne.ks_d, 3)} ({_p_ks(ne.ks_p)})",
-            f"{num(nc.sw_w, 3)} ({num(nc.sw_p, 3)})", f"{num(ne.sw_w, 3)} ({num(ne.sw_p, 3)})",
-            f"{num(t.t, 3)} ({t.df})", num(w.z, 3), f"{num(w.t_plus, 1)} / {num(w.t_minus, 1)}",
-            str(w.n_zero), num(r.p, 3), num(r.p_holm, 3), f"{num(r.r, 3)} ({r_n})",
-            f"{num(r.diff_mean)} [{num(t.ci_low)}, {num(t.ci_high)}]", num(r.dz, 3),
-            "∞" if r.n_for_power is None else str(r.n_for_power)])
+        rows.append(
+            [
+                _name(r.state),
+                str(r.n),
+                {"t": "t-test (a)", "wilcoxon": "Wilcoxon (b)", "": "–"}[r.test],
+                r.reason,
+                f"{num(nc.ks_d, 3)} ({_p_ks(nc.ks_p)})",
+                f"{num(ne.ks_d, 3)} ({_p_ks(ne.ks_p)})",
+                f"{num(nc.sw_w, 3)} ({num(nc.sw_p, 3)})",
+                f"{num(ne.sw_w, 3)} ({num(ne.sw_p, 3)})",
+                f"{num(t.t, 3)} ({t.df})",
+                num(w.z, 3),
+                f"{num(w.t_plus, 1)} / {num(w.t_minus, 1)}",
+                str(w.n_zero),
+                num(r.p, 3),
+                num(r.p_holm, 3),
+                f"{num(r.r, 3)} ({r_n})",
+                f"{num(r.diff_mean)} [{num(t.ci_low)}, {num(t.ci_high)}]",
+                num(r.dz, 3),
+                "∞" if r.n_for_power is None else str(r.n_for_power),
+            ]
+        )
     return rows
 
 
 def comparison_rows(analysis: Analysis) -> list[list[str]]:
     """Published Table 2 next to this analysis, per state."""
     alpha = analysis.settings.alpha
-    rows = [["State", "Control paper", "Control here", "Expressive paper", "Expressive here",
-             "Sig. (r) paper", "Sig. (r) here", "Marks paper", "Marks here"]]
+    rows = [
+        [
+            "State",
+            "Control paper",
+            "Control here",
+            "Expressive paper",
+            "Expressive here",
+            "Sig. (r) paper",
+            "Sig. (r) here",
+            "Marks paper",
+            "Marks here",
+        ]
+    ]
     for r in analysis.results:
         p = TABLE2[r.state]
         paper_marks = ("*" if p.significant else "") + MARK[p.test]
-        rows.append([_name(r.state), f"{p.control_mean:.2f} ({p.control_sd:.2f})",
-                     f"{num(r.control_mean)} ({num(r.control_sd)})",
-                     f"{p.expressive_mean:.2f} ({p.expressive_sd:.2f})",
-                     f"{num(r.expressive_mean)} ({num(r.expressive_sd)})",
-                     f"{p.p:.3f} ({p.r:.3f})", f"{num(r.p, 3)} ({num(r.r, 3)})", paper_marks,
-                     marks(r, alpha)])
+        rows.append(
+            [
+                _name(r.state),
+                f"{p.control_mean:.2f} ({p.control_sd:.2f})",
+                f"{num(r.control_mean)} ({num(r.control_sd)})",
+                f"{p.expressive_mean:.2f} ({p.expressive_sd:.2f})",
+                f"{num(r.expressive_mean)} ({num(r.expressive_sd)})",
+                f"{p.p:.3f} ({p.r:.3f})",
+                f"{num(r.p, 3)} ({num(r.r, 3)})",
+                paper_marks,
+                marks(r, alpha),
+            ]
+        )
     return rows
 
 
@@ -198,6 +325,10 @@ def markdown_grid(rows: list[list[str]]) -> str:
 
 def markdown_report(analysis: Analysis) -> str:
     """Table 2, then the detail table and the comparison with the published table."""
-    return (markdown(analysis) + "\n**Details** (difference = expressive − control).\n\n"
-            + markdown_grid(detail_rows(analysis)) + "\n**Compared with the paper's Table 2.**\n\n"
-            + markdown_grid(comparison_rows(analysis)))
+    return (
+        markdown(analysis)
+        + "\n**Details** (difference = expressive − control).\n\n"
+        + markdown_grid(detail_rows(analysis))
+        + "\n**Compared with the paper's Table 2.**\n\n"
+        + markdown_grid(comparison_rows(analysis))
+    )

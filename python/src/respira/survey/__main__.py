@@ -1,7 +1,7 @@
-"""``python -m respira.survey serve …`` (the same as ``respira study serve …``)."""
+"""``python -m respira.survey serve …``: the same as ``respira study serve …`` (see :mod:`respira.cli`)."""
 
 import sys
 
-from .cli import main
+from ..cli import main
 
-sys.exit(main())
+raise SystemExit(main(["study", *sys.argv[1:]]))

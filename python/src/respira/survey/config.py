@@ -11,9 +11,8 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..library import STATES
+from ..library import CONDITIONS, STATES
 
-CONDITIONS = ("control", "expressive")
 N_TRIALS = 2 * len(STATES)
 
 RATING_MIN, RATING_MAX = 1, 10
@@ -154,8 +153,12 @@ class Config:
 
 
 def default_dist() -> Path:
-    """The built front end: ``$RESPIRA_SURVEY_DIST``, or the repository's ``survey/dist``."""
+    """The built front end: ``$RESPIRA_SURVEY_DIST``; else the copy an installed package carries
+    (``respira/_survey``, put there when the wheel is built); else the repository's ``survey/dist``."""
     env = os.environ.get("RESPIRA_SURVEY_DIST")
     if env:
         return Path(env)
+    packaged = Path(__file__).resolve().parents[1] / "_survey"
+    if (packaged / "index.html").is_file():
+        return packaged
     return Path(__file__).resolve().parents[4] / "survey" / "dist"

@@ -1,7 +1,7 @@
 """Stimulus timelines: a state's respiration sampled frame by frame, as its video shows it.
 
-    import respira.curve
-    tl = respira.curve.timeline("surprise")          # expressive condition, the video's 10 s
+    from respira.timeline import timeline
+    tl = timeline("surprise")                        # expressive condition, the video's 10 s
     tl.t, tl.volume, tl.weights["breathChest"]       # numpy arrays, one value per frame
     tl.events                                        # the breather's events, exact times
 
@@ -19,13 +19,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .breather import IMMEDIATE, TARGETS, Breather
-from .errors import CommandError, show
-from .events import LAYER_POPPED, LAYER_PUSHED, Event
-from .library import Affect, affect, neutral, state
-from .pattern import Pattern
+from ..breather import IMMEDIATE, TARGETS, Breather
+from ..errors import CommandError, show
+from ..events import LAYER_POPPED, LAYER_PUSHED, Event
+from ..library import CONDITIONS, Affect, affect, neutral, state
+from ..pattern import Pattern
 
-CONDITIONS = ("expressive", "control")
 DEFAULT_SECONDS = 10.0  # a pattern that is not one of the study's stimuli (and neutral)
 DEFAULT_FPS = 30.0  # a video's frame rate
 PLOT_FPS = 200.0  # plots sample finer, so the 0.1 s chuckles of laughter keep their corners
@@ -109,16 +108,24 @@ class Timeline:
                     stack.append(e.layer)
                 elif e.type == LAYER_POPPED and e.layer in stack:
                     del stack[len(stack) - 1 - stack[::-1].index(e.layer)]
-            if stack and (not out or out[-1].layer != stack[-1] or
-                          any(e.type == LAYER_PUSHED for e in group)):
+            if stack and (
+                not out or out[-1].layer != stack[-1] or any(e.type == LAYER_PUSHED for e in group)
+            ):
                 out.append(Change(time, stack[-1]))
         return out
 
     def rows(self) -> list[tuple[float, float, float, float]]:
         """(t, volume, breathChest, breathBelly) per sample."""
         w = self.weights
-        return list(zip(self.t.tolist(), self.volume.tolist(), w[TARGETS[0]].tolist(),
-                        w[TARGETS[1]].tolist(), strict=True))
+        return list(
+            zip(
+                self.t.tolist(),
+                self.volume.tolist(),
+                w[TARGETS[0]].tolist(),
+                w[TARGETS[1]].tolist(),
+                strict=True,
+            )
+        )
 
     def to_csv(self) -> str:
         """CSV with the header ``t,volume,breathChest,breathBelly`` and one row per sample."""
@@ -157,9 +164,15 @@ def resolve(subject: str | Affect | Pattern) -> tuple[str, Pattern, Affect | Non
     raise CommandError(f"timeline: {show(subject)} is not a state name, an Affect or a Pattern")
 
 
-def timeline(subject: str | Affect | Pattern, condition: str = "expressive",
-             seconds: float | None = None, fps: float = DEFAULT_FPS, *, seed: int = 0,
-             balance: float = 0.5) -> Timeline:
+def timeline(
+    subject: str | Affect | Pattern,
+    condition: str = "expressive",
+    seconds: float | None = None,
+    fps: float = DEFAULT_FPS,
+    *,
+    seed: int = 0,
+    balance: float = 0.5,
+) -> Timeline:
     """Sample a state's stimulus (or any pattern) at t = i/fps, i = 0 … round(seconds·fps).
 
     subject: a state name (``"neutral"`` or one of the 14), an :class:`Affect`, or a Pattern.
@@ -182,9 +195,18 @@ def timeline(subject: str | Affect | Pattern, condition: str = "expressive",
     return _sample(name, condition, pattern, event, event_time, duration, seconds, fps, seed, balance)
 
 
-def _sample(name: str, condition: str, pattern: Pattern, event: Pattern | None,
-            event_time: float | None, duration: float | None, seconds: float, fps: float,
-            seed: int, balance: float) -> Timeline:
+def _sample(
+    name: str,
+    condition: str,
+    pattern: Pattern,
+    event: Pattern | None,
+    event_time: float | None,
+    duration: float | None,
+    seconds: float,
+    fps: float,
+    seed: int,
+    balance: float,
+) -> Timeline:
     n = round(seconds * fps) + 1
     t = np.arange(n, dtype=float) / fps
     volume = np.empty(n)
@@ -206,6 +228,18 @@ def _sample(name: str, condition: str, pattern: Pattern, event: Pattern | None,
         chest[i] = w[TARGETS[0]]
         belly[i] = w[TARGETS[1]]
         bal[i] = breather.balance()
-    return Timeline(name, condition, fps, seconds, duration, event_time, t, volume,
-                    {TARGETS[0]: chest, TARGETS[1]: belly}, bal, events, pattern, event)
-
+    return Timeline(
+        name,
+        condition,
+        fps,
+        seconds,
+        duration,
+        event_time,
+        t,
+        volume,
+        {TARGETS[0]: chest, TARGETS[1]: belly},
+        bal,
+        events,
+        pattern,
+        event,
+    )

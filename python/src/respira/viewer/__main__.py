@@ -1,5 +1,7 @@
+"""``python -m respira.viewer …``: the same as ``respira view …`` (see :mod:`respira.cli`)."""
+
 import sys
 
-from .cli import main
+from ..cli import main
 
-sys.exit(main())
+raise SystemExit(main(["view", *sys.argv[1:]]))

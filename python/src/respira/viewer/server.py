@@ -47,10 +47,14 @@ TYPES = {
 
 
 def default_dist() -> Path:
-    """The built app: ``$RESPIRA_VIEWER_DIST``, or the repository's ``viewer/dist``."""
+    """The built app: ``$RESPIRA_VIEWER_DIST``; else the copy an installed package carries
+    (``respira/_viewer``, put there when the wheel is built); else the repository's ``viewer/dist``."""
     env = os.environ.get("RESPIRA_VIEWER_DIST")
     if env:
         return Path(env)
+    packaged = Path(__file__).resolve().parents[1] / "_viewer"
+    if (packaged / "index.html").is_file():
+        return packaged
     return Path(__file__).resolve().parents[4] / "viewer" / "dist"
 
 

@@ -1,0 +1,59 @@
+"""The layout is the architecture: the top level of each package holds the engine's twins and
+nothing else (design notes §4, §6; README "Layout")."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+PYTHON = ROOT / "python" / "src" / "respira"
+TYPESCRIPT = ROOT / "js" / "src"
+
+#: Top-level modules with no twin, and why. Python: the package's own files. TypeScript: the
+#: public surface (Python's ``__init__``), the Node entry that reads the presets from disk
+#: (Python's ``library`` does it itself), and the three.js binding (a way out, Python has none).
+PYTHON_ONLY = {"__init__", "__main__"}
+TYPESCRIPT_ONLY = {"index", "node", "three"}
+
+#: The rooms beside the engine in the Python package: everything that is not the engine.
+ROOMS = {"avatar", "cli", "plot", "render", "study", "survey", "timeline", "viewer"}
+
+
+def python_modules() -> set[str]:
+    return {p.stem for p in PYTHON.glob("*.py")}
+
+
+def typescript_modules() -> set[str]:
+    return {p.name.removesuffix(".ts") for p in TYPESCRIPT.glob("*.ts") if not p.name.endswith(".d.ts")}
+
+
+def test_every_top_level_module_has_its_twin():
+    py = python_modules() - PYTHON_ONLY
+    ts = typescript_modules() - TYPESCRIPT_ONLY
+    assert sorted(py - ts) == [], "Python modules with no twin in js/src/ (move them into a room)"
+    assert sorted(ts - py) == [], "TypeScript modules with no twin in python/src/respira/"
+
+
+def test_the_exception_lists_are_true():
+    assert PYTHON_ONLY <= python_modules()
+    assert TYPESCRIPT_ONLY <= typescript_modules()
+
+
+def test_the_engine_is_what_the_top_level_holds():
+    engine = {"batch", "breather", "cycle", "entry", "errors", "events", "library", "noise", "pattern",
+              "pchip", "ramp", "run", "script", "validate"}
+    assert python_modules() - PYTHON_ONLY == engine
+
+
+def test_everything_else_lives_in_a_room_named_after_what_it_does():
+    folders = {p.name for p in PYTHON.iterdir() if p.is_dir() and not p.name.startswith(("_", "."))}
+    assert folders == ROOMS
+    for room in ROOMS:
+        assert (PYTHON / room / "__init__.py").is_file(), f"{room}/ is not a package"
+
+
+def test_generators_of_data_live_with_the_tools():
+    assert not list((ROOT / "spec").rglob("*.py")), "spec/ is the contract: no programs in it"
+    assert not list((ROOT / "python" / "tests").rglob("make_*.py"))
+    assert (ROOT / "tools" / "vectors" / "generate.py").is_file()
+    assert (ROOT / "tools" / "differential" / "make_scenarios.py").is_file()
