@@ -10,8 +10,9 @@ NODE_WS   := node_modules/.package-lock.json
 JS_DIST   := js/dist/index.js
 VIEWER    := viewer/dist/index.html
 SCENARIOS := out/differential/scenarios.json
+VERSION   := $(shell sed -n 's/^version = "\(.*\)"/\1/p' python/pyproject.toml)
 
-.PHONY: setup test lint format pytest jstest demo avatar stimuli bench vectors dist clean
+.PHONY: setup test lint format pytest jstest demo avatar stimuli bench vectors dist distcheck clean
 
 setup: $(STAMP) $(VALIDATOR) $(SURVEY) $(JS_DIST) $(VIEWER)
 
@@ -41,8 +42,9 @@ $(STAMP): python/pyproject.toml python/requirements.lock
 	touch $(STAMP)
 
 ## test: every test suite of the project (lint; Python unit, property, vector, avatar, study and
-## survey tests; TypeScript type check, vectors, properties and the differential test against Python)
-test: setup lint pytest jstest
+## survey tests; TypeScript type check, vectors, properties and the differential test against Python;
+## the wheel and the npm tarball installed and used outside the repository)
+test: setup lint pytest jstest distcheck
 
 ## lint: one style everywhere (ruff for Python; `make format` applies it)
 lint: setup
@@ -63,6 +65,17 @@ jstest: setup
 	npm test -w js
 	npm run typecheck -w viewer
 	npm test -w viewer
+
+## dist: the wheel, the sdist (the wheel built from it) and the npm tarball, into dist/
+dist: setup
+	rm -rf dist
+	$(BIN)/python -m build --outdir dist python
+	npm pack -w js --pack-destination dist --silent
+
+## distcheck: what dist/ holds, installed outside the repository and used as a user would
+distcheck: dist
+	$(BIN)/python tools/dist/check-wheel.py --wheel dist/respira-$(VERSION)-py3-none-any.whl
+	node tools/dist/check-npm.mjs --tarball dist/respira-$(VERSION).tgz
 
 ## avatar: build the default virtual human (cached; rebuilt only when stale) and its contact sheet
 avatar: setup
@@ -95,4 +108,4 @@ vectors: setup
 	$(BIN)/python tools/vectors/generate.py
 
 clean:
-	rm -rf $(VENV) out node_modules js/dist viewer/dist tools/gltf-validator/node_modules survey/node_modules survey/dist
+	rm -rf $(VENV) out dist node_modules js/dist viewer/dist tools/gltf-validator/node_modules survey/node_modules survey/dist

@@ -2,7 +2,8 @@
 
 The slopes are those of ``scipy.interpolate.PchipInterpolator`` (Fritsch–Butland weighted
 harmonic means inside, the shape-preserving three-point formula at the ends), so a ``spline``
-cycle equals scipy's curve; scipy itself is only a test dependency.
+cycle equals scipy's curve. The engine does not need scipy: only the tests compare against it
+(and the avatar, render and study extras use it for other things).
 """
 
 from __future__ import annotations
