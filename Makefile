@@ -46,15 +46,22 @@ $(STAMP): python/pyproject.toml python/requirements.lock
 ## the wheel and the npm tarball installed and used outside the repository)
 test: setup lint pytest jstest distcheck
 
-## lint: one style everywhere (ruff for Python; `make format` applies it)
+ESLINT_DIRS := js viewer survey/src bench tools
+
+## lint: one style everywhere — ruff (lint + format) for Python, ESLint (typescript-eslint) and
+## Prettier for TypeScript and JavaScript; `make format` applies what can be applied
 lint: setup
 	$(BIN)/ruff check python bench tools
 	$(BIN)/ruff format --check python bench tools
+	npx eslint $(ESLINT_DIRS)
+	npx prettier --check .
 
-## format: apply the project's style (ruff format, ruff's import order)
+## format: apply the project's style (ruff format and import order, Prettier, ESLint's fixes)
 format: setup
 	$(BIN)/ruff check --select I --fix python bench tools
 	$(BIN)/ruff format python bench tools
+	npx prettier --write --log-level warn .
+	npx eslint --fix $(ESLINT_DIRS)
 
 pytest: setup
 	$(BIN)/pytest python/tests -q

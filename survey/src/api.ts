@@ -87,7 +87,7 @@ async function call<T>(method: string, path: string, code: string | null, body?:
   const payload = body === undefined ? undefined : JSON.stringify(body);
   let delay = 500;
   for (let attempt = 0; ; attempt++) {
-    let response: Response | null = null;
+    let response: Response | null;
     try {
       response = await fetch(path, { method, headers, body: payload, cache: "no-store" });
     } catch {

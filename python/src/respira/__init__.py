@@ -1,23 +1,29 @@
 """Respira: real-time expression of affect through respiration in virtual humans.
 
-import respira
-breather = respira.Breather(respira.affect("panic"))
-breather.update(1 / 60)
-breather.weights()  # {"breathChest": …, "breathBelly": …}
+One import, three calls::
+
+    import respira
+    breather = respira.Breather(respira.affect("panic"))
+    breather.update(1 / 60)
+    breather.weights()  # {"breathChest": …, "breathBelly": …}
 """
 
 from .batch import BreatherBatch
 from .breather import AT_CYCLE_END, IMMEDIATE, TARGETS, TRANSITIONS, Breather
 from .cycle import Cycle
 from .errors import CommandError, PatternError, RespiraError, UnknownNameError
+from .events import TYPES as EVENT_TYPES
 from .events import Event
-from .library import Affect, affect, affects, gestures, neutral, state
+from .library import CONDITIONS, STATES, Affect, affect, affects, gestures, neutral, state
 from .pattern import INFINITE, Layer, Pattern, load_layer, load_pattern
 
 __version__ = "0.1.0"
 
 __all__ = [
     "AT_CYCLE_END",
+    "CONDITIONS",
+    "EVENT_TYPES",
+    "STATES",
     "IMMEDIATE",
     "INFINITE",
     "TARGETS",

@@ -126,7 +126,11 @@ class Cycle:
         return 0 if k < 0 else min(k, len(self.taus) - 2)
 
     def __call__(self, tau: float) -> float:
-        """Shape value s(τ) ∈ [0, 1]."""
+        """Shape value s(τ) ∈ [0, 1] (scipy-style: ``cycle(tau)``; the same as :meth:`value`)."""
+        return self.value(tau)
+
+    def value(self, tau: float) -> float:
+        """Shape value s(τ) ∈ [0, 1]; τ outside [0, 1] is clamped."""
         tau = 0.0 if tau < 0.0 else 1.0 if tau > 1.0 else tau
         taus, shape = self.taus, self.shape
         k = self.segment(tau)
