@@ -17,9 +17,13 @@ import { loadLibrary, useLibrary, type Library } from "./library.js";
 
 export * from "./index.js";
 
-/** The folder holding `affects.json` and `study.json`: bundled in the package, or the repository's own. */
+/**
+ * The folder holding `affects.json` and `study.json`: bundled in the package (`dist/spec/`), or,
+ * inside the repository only (this file is `js/src/node.ts` or `js/dist/node.js`), its `spec/`.
+ */
 export function specDir(): string {
-  for (const candidate of ["./spec/", "../../spec/"]) {
+  const inRepository = existsSync(new URL("../../js/src/node.ts", import.meta.url));
+  for (const candidate of inRepository ? ["./spec/", "../../spec/"] : ["./spec/"]) {
     const url = new URL(candidate, import.meta.url);
     if (existsSync(new URL("affects.json", url)) && existsSync(new URL("study.json", url))) {
       return fileURLToPath(url);

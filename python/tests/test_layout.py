@@ -57,3 +57,10 @@ def test_generators_of_data_live_with_the_tools():
     assert not list((ROOT / "python" / "tests").rglob("make_*.py"))
     assert (ROOT / "tools" / "vectors" / "generate.py").is_file()
     assert (ROOT / "tools" / "differential" / "make_scenarios.py").is_file()
+
+
+def test_each_package_carries_the_licence_and_the_notice():
+    # the wheel (python/) and the npm tarball (js/) ship copies of the repository's files
+    for copy in ("python/LICENSE", "js/LICENSE", "python/NOTICE"):
+        original = ROOT / Path(copy).name
+        assert (ROOT / copy).read_text(encoding="utf-8") == original.read_text(encoding="utf-8"), copy

@@ -63,7 +63,7 @@ export async function loadUrl(url: string): Promise<Character> {
   try {
     gltf = await loader().loadAsync(url);
   } catch (error) {
-    throw new Error(`could not load the model ${JSON.stringify(url)}: ${reason(error)}`);
+    throw new Error(`could not load the model ${JSON.stringify(url)}: ${reason(error)}`, { cause: error });
   }
   return analyse(gltf, url.split("/").pop() || url);
 }
@@ -91,7 +91,7 @@ export async function loadFiles(files: readonly File[]): Promise<Character> {
       loader(manager).parse(data, "", resolve, reject));
     return analyse(gltf, main.name);
   } catch (error) {
-    throw new Error(`could not load ${JSON.stringify(main.name)}: ${reason(error)}`);
+    throw new Error(`could not load ${JSON.stringify(main.name)}: ${reason(error)}`, { cause: error });
   } finally {
     setTimeout(() => urls.forEach((u) => URL.revokeObjectURL(u)), 10_000);
   }

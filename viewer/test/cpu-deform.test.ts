@@ -38,7 +38,7 @@ function geometry(rand: () => number, relative: boolean): BufferGeometry {
   g.morphAttributes.normal = [];
   for (let k = 0; k < TARGETS; k++) {
     // sparse: each target moves about a third of the vertices
-    const dp = pos.map((p) => (rand() < 0.33 ? (rand() - 0.5) * 0.2 : 0));
+    const dp = pos.map(() => (rand() < 0.33 ? (rand() - 0.5) * 0.2 : 0));
     const dn = nrm.map(() => (rand() < 0.2 ? (rand() - 0.5) * 0.3 : 0));
     g.morphAttributes.position.push(new Float32BufferAttribute(relative ? dp : dp.map((d, i) => pos[i] + d), 3));
     g.morphAttributes.normal.push(new Float32BufferAttribute(relative ? dn : dn.map((d, i) => nrm[i] + d), 3));

@@ -37,9 +37,13 @@ CONDITIONS = ("control", "expressive")
 
 
 def spec_dir() -> Path:
-    """The ``spec/`` folder: bundled in the wheel, or the repository's own."""
+    """The ``spec/`` folder: the copy an installed package carries (``respira/_spec``), or, inside
+    the repository only (``python/src/respira/``), the repository's own."""
     here = Path(__file__).resolve().parent
-    for candidate in (here / "_spec", here.parents[2] / "spec"):
+    candidates = [here / "_spec"]
+    if (here.parents[1] / "pyproject.toml").is_file() and here.parents[1].name == "python":
+        candidates.append(here.parents[2] / "spec")
+    for candidate in candidates:
         if (candidate / "affects.json").is_file():
             return candidate
     raise FileNotFoundError("respira: spec/affects.json not found beside the package")
