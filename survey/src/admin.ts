@@ -67,7 +67,9 @@ async function show(): Promise<void> {
     return login(body.message ?? `the server answered ${response.status}`);
   }
   const p = (await response.json()) as Progress;
-  const rows = p.states.map((s) => `<tr><td>${esc(s.state)}</td>${cell(s.control)}${cell(s.expressive)}</tr>`).join("");
+  const rows = p.states
+    .map((s) => `<tr><td>${esc(s.state)}</td>${cell(s.control)}${cell(s.expressive)}</tr>`)
+    .join("");
   root.innerHTML = `
     <div class="stats">
       <div class="stat"><b>${p.participants.started}</b><span>started</span></div>
@@ -99,9 +101,9 @@ async function show(): Promise<void> {
         <button class="jspsych-btn" id="logout">Sign out</button>
       </div>
     </div>`;
-  root.querySelectorAll<HTMLButtonElement>("[data-export]").forEach((b) =>
-    b.addEventListener("click", () => void download(b.dataset.export ?? "", token)),
-  );
+  root
+    .querySelectorAll<HTMLButtonElement>("[data-export]")
+    .forEach((b) => b.addEventListener("click", () => void download(b.dataset.export ?? "", token)));
   document.getElementById("refresh")?.addEventListener("click", () => void show());
   document.getElementById("logout")?.addEventListener("click", () => {
     sessionStorage.removeItem(TOKEN);

@@ -97,7 +97,12 @@ async function call<T>(method: string, path: string, code: string | null, body?:
       if (attempt > 0) onConnection(false);
       const data = await response.json().catch(() => ({}));
       if (!response.ok) {
-        throw new ApiError(response.status, String(data.error ?? "error"), String(data.message ?? response.statusText), data);
+        throw new ApiError(
+          response.status,
+          String(data.error ?? "error"),
+          String(data.message ?? response.statusText),
+          data,
+        );
       }
       return data as T;
     }
@@ -117,11 +122,13 @@ export const api = {
       ...(platform ? { platform } : {}),
     }),
   session: (code: string) => call<Session>("GET", "/api/session", code),
-  resume: (code: string) => call<Session>("POST", "/api/session/resume", code, { request_id: newRequestId() }),
+  resume: (code: string) =>
+    call<Session>("POST", "/api/session/resume", code, { request_id: newRequestId() }),
   save: (code: string) => call<Session>("POST", "/api/session/save", code, { request_id: newRequestId() }),
   play: (code: string, position: number) =>
     call<Play>("POST", "/api/session/play", code, { request_id: newRequestId(), position }),
-  rate: (code: string, body: Record<string, unknown>) => call<Stored>("POST", "/api/session/ratings", code, body),
+  rate: (code: string, body: Record<string, unknown>) =>
+    call<Stored>("POST", "/api/session/ratings", code, body),
   complete: (code: string) =>
     call<{ completion_code: string; completion_url?: string }>("POST", "/api/session/complete", code, {
       request_id: newRequestId(),

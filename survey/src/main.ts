@@ -14,7 +14,16 @@ import VideoButtonResponse from "@jspsych/plugin-video-button-response";
 // style.css gives the few layout rules its plugins rely on.
 import "./style.css";
 
-import { api, ApiError, newRequestId, onConnectionChange, type Play, type Session, type Study, type Trial } from "./api";
+import {
+  api,
+  ApiError,
+  newRequestId,
+  onConnectionChange,
+  type Play,
+  type Session,
+  type Study,
+  type Trial,
+} from "./api";
 
 const STORE = "respira-survey-code";
 const PLATFORM_STORE = "respira-survey-platform";
@@ -135,7 +144,11 @@ async function welcome(platform: Record<string, string> | null): Promise<void> {
   return consent(platform);
 }
 
-async function enterCode(platform: Record<string, string> | null, error: string, previous = ""): Promise<void> {
+async function enterCode(
+  platform: Record<string, string> | null,
+  error: string,
+  previous = "",
+): Promise<void> {
   let typed = "";
   let back = false;
   let jsPsych: JsPsych | null = null;
@@ -200,8 +213,11 @@ async function consent(platform: Record<string, string> | null): Promise<void> {
      <p>Do you agree to take part?</p>`;
   const choice = await page(text, ["I agree — continue", "I do not agree"]);
   if (choice !== 0) {
-    await page(`<h2>Thank you</h2><p>You chose not to take part. Nothing has been stored.
-      You can close this window.</p>`, []);
+    await page(
+      `<h2>Thank you</h2><p>You chose not to take part. Nothing has been stored.
+      You can close this window.</p>`,
+      [],
+    );
     return;
   }
   return demographics(platform);
@@ -350,14 +366,17 @@ async function trials(code: string, start: Session): Promise<void> {
     },
   };
 
-  const scale = Array.from({ length: study.scale.max - study.scale.min + 1 }, (_, i) => String(study.scale.min + i));
+  const scale = Array.from({ length: study.scale.max - study.scale.min + 1 }, (_, i) =>
+    String(study.scale.min + i),
+  );
 
   const video = {
     type: VideoButtonResponse,
     stimulus: () => [play!.video],
     choices: scale,
     button_layout: "flex",
-    button_html: (label: string) => `<button class="jspsych-btn rating" aria-label="rating ${label}">${label}</button>`,
+    button_html: (label: string) =>
+      `<button class="jspsych-btn rating" aria-label="rating ${label}">${label}</button>`,
     response_allowed_while_playing: false,
     autoplay: true,
     controls: false,
@@ -400,7 +419,10 @@ async function trials(code: string, start: Session): Promise<void> {
       condition: trial.condition,
       play_id: play.play_id,
       rating,
-      response_time_ms: Math.max(0, Math.round((clickedAt ?? performance.now()) - (endedAt ?? performance.now()))),
+      response_time_ms: Math.max(
+        0,
+        Math.round((clickedAt ?? performance.now()) - (endedAt ?? performance.now())),
+      ),
     };
     for (let tries = 0; tries < 20; tries++) {
       try {
@@ -530,8 +552,11 @@ async function saved(code: string): Promise<void> {
   );
   if (choice === 1) {
     localStorage.removeItem(STORE);
-    await page(`<h2>Done</h2><p>This browser no longer holds your code. To continue, open the survey
-      and choose <i>I have a resume code</i>:</p>${codeBox(code)}`, []);
+    await page(
+      `<h2>Done</h2><p>This browser no longer holds your code. To continue, open the survey
+      and choose <i>I have a resume code</i>:</p>${codeBox(code)}`,
+      [],
+    );
     return;
   }
   return trials(code, await api.resume(code));
@@ -560,7 +585,9 @@ async function finished(_code: string, completionCode: string, url?: string): Pr
 
 // ----- start ------------------------------------------------------------------------------
 async function main(): Promise<void> {
-  onConnectionChange((retrying) => notice(retrying ? "The connection to the server was lost — trying again…" : null));
+  onConnectionChange((retrying) =>
+    notice(retrying ? "The connection to the server was lost — trying again…" : null),
+  );
   study = await api.study();
   const platform = platformFromUrl();
   const code = localStorage.getItem(STORE);

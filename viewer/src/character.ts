@@ -8,7 +8,12 @@
 import { Box3, LoadingManager, Vector3, type Object3D } from "three";
 import { GLTFLoader, type GLTF } from "three/examples/jsm/loaders/GLTFLoader.js";
 import { VRMLoaderPlugin, VRMUtils, type VRM } from "@pixiv/three-vrm";
-import { describeMorphTargets, findBreathingMeshes, type BreathingMesh, type MorphObject } from "respira/three";
+import {
+  describeMorphTargets,
+  findBreathingMeshes,
+  type BreathingMesh,
+  type MorphObject,
+} from "respira/three";
 
 import { FACES, FACE_UNITS, type Presets } from "./presets.js";
 import { Rig } from "./rig.js";
@@ -18,8 +23,17 @@ export const AVATAR_URL = "/avatar/respira-default.glb";
 
 /** ARKit-style presets → the closest VRM expression (for VRM models without ARKit targets). */
 const VRM_EXPRESSION: Record<string, string> = {
-  joy: "happy", laughter: "happy", anger: "angry", sadness: "sad", pain: "sad", sigh: "relaxed",
-  fear: "surprised", surprise: "surprised", startle: "surprised", yawn: "aa", disgust: "angry",
+  joy: "happy",
+  laughter: "happy",
+  anger: "angry",
+  sadness: "sad",
+  pain: "sad",
+  sigh: "relaxed",
+  fear: "surprised",
+  surprise: "surprised",
+  startle: "surprised",
+  yawn: "aa",
+  disgust: "angry",
 };
 
 /** The face units of one mesh: for unit i of FACE_UNITS, its morph index (−1: absent). */
@@ -88,7 +102,8 @@ export async function loadFiles(files: readonly File[]): Promise<Character> {
   try {
     const data = await main.arrayBuffer();
     const gltf = await new Promise<GLTF>((resolve, reject) =>
-      loader(manager).parse(data, "", resolve, reject));
+      loader(manager).parse(data, "", resolve, reject),
+    );
     return analyse(gltf, main.name);
   } catch (error) {
     throw new Error(`could not load ${JSON.stringify(main.name)}: ${reason(error)}`, { cause: error });
@@ -115,15 +130,18 @@ function analyse(gltf: GLTF, label: string): Character {
     VRMUtils.rotateVRM0(vrm); // VRM 0.x faces −Z; everything here faces +Z
     VRMUtils.removeUnnecessaryVertices(root);
   }
-  root.traverse((o) => { o.frustumCulled = false; }); // skinned bounds lag behind idle motion
+  root.traverse((o) => {
+    o.frustumCulled = false;
+  }); // skinned bounds lag behind idle motion
   root.updateWorldMatrix(true, true);
 
   const breathing = findBreathingMeshes(root);
-  const noTargets = breathing.length ? null :
-    `${JSON.stringify(label)} has no breathing morph targets (breathChest, breathBelly), so it ` +
-    "cannot breathe. Add them with `" +
-    `respira avatar add-breathing ${shellWord(label)} -o ${shellWord(label.replace(/(\.\w+)?$/, "-breathing$1"))}` +
-    "` and load the result.";
+  const noTargets = breathing.length
+    ? null
+    : `${JSON.stringify(label)} has no breathing morph targets (breathChest, breathBelly), so it ` +
+      "cannot breathe. Add them with `" +
+      `respira avatar add-breathing ${shellWord(label)} -o ${shellWord(label.replace(/(\.\w+)?$/, "-breathing$1"))}` +
+      "` and load the result.";
   const morphTargets = describeMorphTargets(root);
 
   let presets: Presets = FACES;
@@ -137,7 +155,10 @@ function analyse(gltf: GLTF, label: string): Character {
     let any = false;
     FACE_UNITS.forEach((u, i) => {
       const k = m.morphTargetDictionary?.[u];
-      if (k !== undefined) { index[i] = k; any = true; }
+      if (k !== undefined) {
+        index[i] = k;
+        any = true;
+      }
     });
     if (any) faceMeshes.push({ influences: m.morphTargetInfluences, index });
   });
@@ -146,9 +167,13 @@ function analyse(gltf: GLTF, label: string): Character {
   const box = new Box3().setFromObject(root, true);
   const size = box.getSize(new Vector3());
   const height = size.y || 1;
-  const chest = new Vector3((box.min.x + box.max.x) / 2, box.min.y + 0.73 * height, (box.min.z + box.max.z) / 2);
-  const landmark = (gltf.asset as { extras?: { respira?: { landmarks?: { nippleHeight?: number } } } })
-    .extras?.respira?.landmarks?.nippleHeight;
+  const chest = new Vector3(
+    (box.min.x + box.max.x) / 2,
+    box.min.y + 0.73 * height,
+    (box.min.z + box.max.z) / 2,
+  );
+  const landmark = (gltf.asset as { extras?: { respira?: { landmarks?: { nippleHeight?: number } } } }).extras
+    ?.respira?.landmarks?.nippleHeight;
   const chestJoint = rig.joints.chest?.node;
   if (typeof landmark === "number" && Number.isFinite(landmark)) {
     chest.y = landmark;
@@ -162,8 +187,19 @@ function analyse(gltf: GLTF, label: string): Character {
   const r = rig.joints.upperArmR?.node.getWorldPosition(new Vector3());
   const halfWidth = l && r ? Math.abs(l.x - r.x) / 2 + 0.08 * height : 0.14 * height;
   return {
-    label, root, vrm, breathing, noTargets, morphTargets, faceMeshes, presets, rig, chest, top: box.max.y,
-    halfWidth, height,
+    label,
+    root,
+    vrm,
+    breathing,
+    noTargets,
+    morphTargets,
+    faceMeshes,
+    presets,
+    rig,
+    chest,
+    top: box.max.y,
+    halfWidth,
+    height,
   };
 }
 
@@ -176,8 +212,8 @@ export class FaceDriver {
   private readonly vrmNames: string[];
   constructor(private readonly character: Character) {
     const manager = character.vrm?.expressionManager;
-    this.vrmNames = manager && character.faceMeshes.length === 0
-      ? manager.expressions.map((e) => e.expressionName) : [];
+    this.vrmNames =
+      manager && character.faceMeshes.length === 0 ? manager.expressions.map((e) => e.expressionName) : [];
   }
 
   /** `units`: weights per FACE_UNITS index; `presetMix`: {preset: strength} for VRM fallbacks. */
@@ -194,7 +230,8 @@ export class FaceDriver {
       }
       for (const name of this.vrmNames) {
         if (name === "blink") manager.setValue(name, blink);
-        else if (VRM_EXPRESSION && Object.values(VRM_EXPRESSION).includes(name)) manager.setValue(name, values[name] ?? 0);
+        else if (VRM_EXPRESSION && Object.values(VRM_EXPRESSION).includes(name))
+          manager.setValue(name, values[name] ?? 0);
       }
       manager.update();
     }

@@ -26,11 +26,19 @@ export function customLayer(s: Settings, repeat: number | "infinite"): unknown {
   if (s.kind === "linear" || s.kind === "sine") cycle.ie_ratio = s.ie;
   else {
     const f = s.ie / (1 + s.ie);
-    cycle.keyframes = [{ time: 0, volume: 0 }, { time: f, volume: 1 }, { time: 1, volume: 0 }];
+    cycle.keyframes = [
+      { time: 0, volume: 0 },
+      { time: f, volume: 1 },
+      { time: 1, volume: 0 },
+    ];
   }
   return {
-    name: "custom", cycle, rate: s.rate, depth: [s.low, s.high],
-    irregularity: s.irregularity, repeat,
+    name: "custom",
+    cycle,
+    rate: s.rate,
+    depth: [s.low, s.high],
+    irregularity: s.irregularity,
+    repeat,
   };
 }
 
@@ -48,12 +56,25 @@ export function layersToPush(s: Settings): readonly Layer[] {
     return loadLayer(customLayer(s, count), gestures(), "custom");
   }
   if (choice === SUSPEND) {
-    return loadLayer({ name: "suspend", cycle: { kind: "hold", duration: 1 }, repeat: count }, gestures(), "suspend");
+    return loadLayer(
+      { name: "suspend", cycle: { kind: "hold", duration: 1 }, repeat: count },
+      gestures(),
+      "suspend",
+    );
   }
   const g = gestures().get(choice);
   const source = g ?? new Performance(choice, "expressive").stimulus.pattern.layers;
   // the chosen repetitions apply to the last layer pushed (a pattern's base repeats for ever)
-  return source.map((l, i) => i === source.length - 1 || g
-    ? new Layer(l.cycle, { name: l.name, rate: l.rate, depth: l.depth, repeat, balance: l.balance, irregularity: l.irregularity })
-    : l);
+  return source.map((l, i) =>
+    i === source.length - 1 || g
+      ? new Layer(l.cycle, {
+          name: l.name,
+          rate: l.rate,
+          depth: l.depth,
+          repeat,
+          balance: l.balance,
+          irregularity: l.irregularity,
+        })
+      : l,
+  );
 }

@@ -24,7 +24,13 @@
  */
 
 import {
-  BufferAttribute, BufferGeometry, DynamicDrawUsage, Matrix4, Mesh, type InterleavedBufferAttribute, type Object3D,
+  BufferAttribute,
+  BufferGeometry,
+  DynamicDrawUsage,
+  Matrix4,
+  Mesh,
+  type InterleavedBufferAttribute,
+  type Object3D,
   type SkinnedMesh,
 } from "three";
 
@@ -53,8 +59,13 @@ function sparse(position: Float32Array, normal: Float32Array | null): Target {
   const keep: number[] = [];
   for (let i = 0; i < position.length / 3; i++) {
     const o = 3 * i;
-    if (position[o] !== 0 || position[o + 1] !== 0 || position[o + 2] !== 0 ||
-        (normal && (normal[o] !== 0 || normal[o + 1] !== 0 || normal[o + 2] !== 0))) keep.push(i);
+    if (
+      position[o] !== 0 ||
+      position[o + 1] !== 0 ||
+      position[o + 2] !== 0 ||
+      (normal && (normal[o] !== 0 || normal[o + 1] !== 0 || normal[o + 2] !== 0))
+    )
+      keep.push(i);
   }
   const index = Uint32Array.from(keep);
   const p = new Float32Array(index.length * 3);
@@ -99,17 +110,26 @@ export class CpuDeform {
     this.baseTangent = t && t.itemSize === 4 ? read(t, 4) : null;
     const positions = (g.morphAttributes.position ?? []) as Attr[];
     const normals = (g.morphAttributes.normal ?? []) as Attr[];
-    this.targets = source.morphTargetInfluences ? positions.map((p, k) => {
-      const dp = read(p);
-      const dn = this.baseNormal && normals[k] ? read(normals[k]) : null;
-      if (!relative) { // absolute targets: their deltas from the base
-        for (let i = 0; i < dp.length; i++) dp[i] -= this.basePosition[i];
-        if (dn && this.baseNormal) for (let i = 0; i < dn.length; i++) dn[i] -= this.baseNormal[i];
-      }
-      return sparse(dp, dn);
-    }) : [];
-    this.morphed = { position: this.basePosition.slice(), normal: this.baseNormal ? this.baseNormal.slice() : null };
-    const skinned = (source as SkinnedMesh).isSkinnedMesh && (source as SkinnedMesh).skeleton ? source as SkinnedMesh : null;
+    this.targets = source.morphTargetInfluences
+      ? positions.map((p, k) => {
+          const dp = read(p);
+          const dn = this.baseNormal && normals[k] ? read(normals[k]) : null;
+          if (!relative) {
+            // absolute targets: their deltas from the base
+            for (let i = 0; i < dp.length; i++) dp[i] -= this.basePosition[i];
+            if (dn && this.baseNormal) for (let i = 0; i < dn.length; i++) dn[i] -= this.baseNormal[i];
+          }
+          return sparse(dp, dn);
+        })
+      : [];
+    this.morphed = {
+      position: this.basePosition.slice(),
+      normal: this.baseNormal ? this.baseNormal.slice() : null,
+    };
+    const skinned =
+      (source as SkinnedMesh).isSkinnedMesh && (source as SkinnedMesh).skeleton
+        ? (source as SkinnedMesh)
+        : null;
     this.skinIndex = skinned ? read(g.getAttribute("skinIndex") as Attr, 4) : null;
     this.skinWeight = skinned ? read(g.getAttribute("skinWeight") as Attr, 4) : null;
     this.skin = skinned ? new Float32Array(skinned.skeleton.bones.length * 16) : null;
@@ -118,15 +138,20 @@ export class CpuDeform {
     const geometry = new BufferGeometry();
     geometry.setIndex(g.getIndex());
     for (const [name, attr] of Object.entries(g.attributes)) {
-      if (!["position", "normal", "tangent", "skinIndex", "skinWeight"].includes(name)) geometry.setAttribute(name, attr);
+      if (!["position", "normal", "tangent", "skinIndex", "skinWeight"].includes(name))
+        geometry.setAttribute(name, attr);
     }
     for (const group of g.groups) geometry.addGroup(group.start, group.count, group.materialIndex);
     geometry.setDrawRange(g.drawRange.start, g.drawRange.count);
     this.position = new BufferAttribute(this.basePosition.slice(), 3).setUsage(DynamicDrawUsage);
     geometry.setAttribute("position", this.position);
-    this.normal = this.baseNormal ? new BufferAttribute(this.baseNormal.slice(), 3).setUsage(DynamicDrawUsage) : null;
+    this.normal = this.baseNormal
+      ? new BufferAttribute(this.baseNormal.slice(), 3).setUsage(DynamicDrawUsage)
+      : null;
     if (this.normal) geometry.setAttribute("normal", this.normal);
-    this.tangent = this.baseTangent ? new BufferAttribute(this.baseTangent.slice(), 4).setUsage(DynamicDrawUsage) : null;
+    this.tangent = this.baseTangent
+      ? new BufferAttribute(this.baseTangent.slice(), 4).setUsage(DynamicDrawUsage)
+      : null;
     if (this.tangent) geometry.setAttribute("tangent", this.tangent);
     this.proxy = new Mesh(geometry, source.material);
     this.proxy.name = `${source.name || "mesh"} (deformed on the CPU)`;
@@ -176,7 +201,8 @@ export class CpuDeform {
     const pos = this.position.array as Float32Array;
     const nrm = this.normal ? (this.normal.array as Float32Array) : null;
     const tan = this.tangent ? (this.tangent.array as Float32Array) : null;
-    const mp = this.morphed.position, mn = this.morphed.normal;
+    const mp = this.morphed.position,
+      mn = this.morphed.normal;
     if (!this.skin || !this.skinIndex || !this.skinWeight) {
       pos.set(mp);
       if (nrm && mn) nrm.set(mn);
@@ -186,16 +212,35 @@ export class CpuDeform {
       const bones = s.skeleton.boneMatrices as Float32Array;
       const M = this.skin;
       for (let b = 0; b < s.skeleton.bones.length; b++) {
-        _bone.fromArray(bones, 16 * b).premultiply(s.bindMatrixInverse).multiply(s.bindMatrix);
+        _bone
+          .fromArray(bones, 16 * b)
+          .premultiply(s.bindMatrixInverse)
+          .multiply(s.bindMatrix);
         M.set(_bone.elements, 16 * b);
       }
-      const si = this.skinIndex, sw = this.skinWeight, bt = this.baseTangent;
+      const si = this.skinIndex,
+        sw = this.skinWeight,
+        bt = this.baseTangent;
       const count = pos.length / 3;
       for (let i = 0; i < count; i++) {
-        const x = mp[3 * i], y = mp[3 * i + 1], z = mp[3 * i + 2];
-        let px = 0, py = 0, pz = 0, nx = 0, ny = 0, nz = 0, tx = 0, ty = 0, tz = 0;
-        const ax = mn ? mn[3 * i] : 0, ay = mn ? mn[3 * i + 1] : 0, az = mn ? mn[3 * i + 2] : 0;
-        const bx = bt ? bt[4 * i] : 0, by = bt ? bt[4 * i + 1] : 0, bz = bt ? bt[4 * i + 2] : 0;
+        const x = mp[3 * i],
+          y = mp[3 * i + 1],
+          z = mp[3 * i + 2];
+        let px = 0,
+          py = 0,
+          pz = 0,
+          nx = 0,
+          ny = 0,
+          nz = 0,
+          tx = 0,
+          ty = 0,
+          tz = 0;
+        const ax = mn ? mn[3 * i] : 0,
+          ay = mn ? mn[3 * i + 1] : 0,
+          az = mn ? mn[3 * i + 2] : 0;
+        const bx = bt ? bt[4 * i] : 0,
+          by = bt ? bt[4 * i + 1] : 0,
+          bz = bt ? bt[4 * i + 2] : 0;
         for (let k = 0; k < 4; k++) {
           const w = sw[4 * i + k];
           if (w === 0) continue;
@@ -214,9 +259,20 @@ export class CpuDeform {
             tz += w * (M[o + 2] * bx + M[o + 6] * by + M[o + 10] * bz);
           }
         }
-        pos[3 * i] = px; pos[3 * i + 1] = py; pos[3 * i + 2] = pz;
-        if (nrm) { nrm[3 * i] = nx; nrm[3 * i + 1] = ny; nrm[3 * i + 2] = nz; }
-        if (tan && bt) { tan[4 * i] = tx; tan[4 * i + 1] = ty; tan[4 * i + 2] = tz; tan[4 * i + 3] = bt[4 * i + 3]; }
+        pos[3 * i] = px;
+        pos[3 * i + 1] = py;
+        pos[3 * i + 2] = pz;
+        if (nrm) {
+          nrm[3 * i] = nx;
+          nrm[3 * i + 1] = ny;
+          nrm[3 * i + 2] = nz;
+        }
+        if (tan && bt) {
+          tan[4 * i] = tx;
+          tan[4 * i + 1] = ty;
+          tan[4 * i + 2] = tz;
+          tan[4 * i + 3] = bt[4 * i + 3];
+        }
       }
       if (this.tangent) this.tangent.needsUpdate = true;
     }
@@ -230,7 +286,8 @@ export class CpuDeform {
     let changed = false;
     for (let k = 0; k < this.targets.length && !changed; k++) changed = (w[k] ?? 0) !== this.lastWeights[k];
     if (!changed) return;
-    const pos = this.morphed.position, nrm = this.morphed.normal;
+    const pos = this.morphed.position,
+      nrm = this.morphed.normal;
     pos.set(this.basePosition);
     if (nrm && this.baseNormal) nrm.set(this.baseNormal);
     for (let k = 0; k < this.targets.length; k++) {
@@ -239,7 +296,8 @@ export class CpuDeform {
       if (weight === 0) continue;
       const { index, position, normal } = this.targets[k];
       for (let j = 0; j < index.length; j++) {
-        const o = 3 * index[j], d = 3 * j;
+        const o = 3 * index[j],
+          d = 3 * j;
         pos[o] += weight * position[d];
         pos[o + 1] += weight * position[d + 1];
         pos[o + 2] += weight * position[d + 2];

@@ -15,7 +15,11 @@ export class ModelDrop {
   private depth = 0;
 
   /** `open` gets the files dropped or chosen; a drop with no file is said in `messages`. */
-  constructor(parent: HTMLElement, private readonly open: (files: File[]) => void, private readonly messages: Messages) {
+  constructor(
+    parent: HTMLElement,
+    private readonly open: (files: File[]) => void,
+    private readonly messages: Messages,
+  ) {
     this.overlay = document.createElement("div");
     this.overlay.id = "drop";
     this.overlay.innerHTML = "<div>Drop a <b>.glb</b>, <b>.gltf</b> or <b>.vrm</b> model to load it</div>";
@@ -28,10 +32,20 @@ export class ModelDrop {
     this.input.id = "model-file";
     parent.appendChild(this.input);
 
-    window.addEventListener("dragenter", (e) => { e.preventDefault(); this.depth++; this.overlay.classList.add("on"); });
-    window.addEventListener("dragover", (e) => { e.preventDefault(); if (e.dataTransfer) e.dataTransfer.dropEffect = "copy"; });
+    window.addEventListener("dragenter", (e) => {
+      e.preventDefault();
+      this.depth++;
+      this.overlay.classList.add("on");
+    });
+    window.addEventListener("dragover", (e) => {
+      e.preventDefault();
+      if (e.dataTransfer) e.dataTransfer.dropEffect = "copy";
+    });
     window.addEventListener("dragleave", () => {
-      if (--this.depth <= 0) { this.depth = 0; this.overlay.classList.remove("on"); }
+      if (--this.depth <= 0) {
+        this.depth = 0;
+        this.overlay.classList.remove("on");
+      }
     });
     window.addEventListener("drop", (e) => {
       e.preventDefault();
@@ -39,7 +53,11 @@ export class ModelDrop {
       this.overlay.classList.remove("on");
       const files = [...(e.dataTransfer?.files ?? [])];
       if (files.length) this.open(files);
-      else this.messages.show("error", "nothing to load was dropped (drop a .glb, .gltf or .vrm file)", { key: "model", seconds: 10 });
+      else
+        this.messages.show("error", "nothing to load was dropped (drop a .glb, .gltf or .vrm file)", {
+          key: "model",
+          seconds: 10,
+        });
     });
     this.input.addEventListener("change", () => {
       const files = [...(this.input.files ?? [])];

@@ -16,8 +16,17 @@
  */
 
 import {
-  FramebufferTexture, GLSL3, LinearFilter, Mesh, OrthographicCamera, PlaneGeometry, RawShaderMaterial, Scene,
-  Vector2, type WebGLRenderTarget, type WebGLRenderer,
+  FramebufferTexture,
+  GLSL3,
+  LinearFilter,
+  Mesh,
+  OrthographicCamera,
+  PlaneGeometry,
+  RawShaderMaterial,
+  Scene,
+  Vector2,
+  type WebGLRenderTarget,
+  type WebGLRenderer,
 } from "three";
 
 /** Luma contrast below which a pixel is left alone: absolute, and relative to the brightest tap. */
@@ -83,7 +92,11 @@ export class Fxaa {
   private readonly material = new RawShaderMaterial({
     name: "respira-fxaa",
     uniforms: { picture: { value: null }, texel: { value: new Vector2() } },
-    vertexShader, fragmentShader, glslVersion: GLSL3, depthTest: false, depthWrite: false,
+    vertexShader,
+    fragmentShader,
+    glslVersion: GLSL3,
+    depthTest: false,
+    depthWrite: false,
   });
   private readonly scene = new Scene();
   private readonly camera = new OrthographicCamera(-1, 1, 1, -1, 0, 1);
@@ -96,7 +109,8 @@ export class Fxaa {
 
   /** Smooth the canvas's picture, into the canvas (`target` null) or into `target`. */
   apply(renderer: WebGLRenderer, target: WebGLRenderTarget | null = null): void {
-    const w = renderer.domElement.width, h = renderer.domElement.height;
+    const w = renderer.domElement.width,
+      h = renderer.domElement.height;
     if (!this.texture || this.texture.image.width !== w || this.texture.image.height !== h) {
       this.texture?.dispose();
       this.texture = new FramebufferTexture(w, h);

@@ -90,7 +90,8 @@ export function blinkAt(seed: number, t: number): number {
   if (!(t >= 0)) return 0;
   const slot = Math.floor(t / BLINK_SLOT);
   let w = 0;
-  for (let j = slot - 1; j <= slot; j++) { // a blink late in the previous slot may still be on
+  for (let j = slot - 1; j <= slot; j++) {
+    // a blink late in the previous slot may still be on
     if (j < 0) continue;
     const start = j * BLINK_SLOT + 0.3 + 2.9 * u01(seed, 1000, j, 0);
     w = Math.max(w, lid(t - start));
@@ -102,9 +103,17 @@ export function blinkAt(seed: number, t: number): number {
 /** A fresh pose object (all zeros). */
 export function restPose(): IdlePose {
   return {
-    spine: [0, 0, 0], chest: [0, 0, 0], neck: [0, 0, 0], head: [0, 0, 0],
-    upperArmL: [0, 0, 0], upperArmR: [0, 0, 0], lowerArmL: [0, 0, 0], lowerArmR: [0, 0, 0],
-    fingersL: 0, fingersR: 0, blink: 0,
+    spine: [0, 0, 0],
+    chest: [0, 0, 0],
+    neck: [0, 0, 0],
+    head: [0, 0, 0],
+    upperArmL: [0, 0, 0],
+    upperArmR: [0, 0, 0],
+    lowerArmL: [0, 0, 0],
+    lowerArmR: [0, 0, 0],
+    fingersL: 0,
+    fingersR: 0,
+    blink: 0,
   };
 }
 

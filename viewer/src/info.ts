@@ -15,7 +15,10 @@ export function describe(perf: Performance): string {
 }
 
 export class InfoBox {
-  private readonly el: Record<"state" | "condition" | "paper" | "volume" | "time" | "model" | "stack" | "timing", HTMLElement>;
+  private readonly el: Record<
+    "state" | "condition" | "paper" | "volume" | "time" | "model" | "stack" | "timing",
+    HTMLElement
+  >;
   private lastStack = "";
 
   constructor(parent: HTMLElement) {
@@ -30,8 +33,14 @@ export class InfoBox {
     parent.appendChild(info);
     const $ = (id: string) => info.querySelector(`#${id}`) as HTMLElement;
     this.el = {
-      state: $("state-name"), condition: $("condition-name"), paper: $("paper"), volume: $("volume"),
-      time: $("time"), model: $("model-name"), stack: $("stack"), timing: $("timing"),
+      state: $("state-name"),
+      condition: $("condition-name"),
+      paper: $("paper"),
+      volume: $("volume"),
+      time: $("time"),
+      model: $("model-name"),
+      stack: $("stack"),
+      timing: $("timing"),
     };
   }
 
@@ -51,7 +60,10 @@ export class InfoBox {
     this.el.volume.textContent = `${(perf.volume() * 100).toFixed(1)} %`;
     this.el.time.textContent = `${perf.time.toFixed(1)} s`;
     const stack = perf.breather.layers.join(" ▸ ");
-    if (stack !== this.lastStack) { this.el.stack.textContent = `layers (top first): ${stack}`; this.lastStack = stack; }
+    if (stack !== this.lastStack) {
+      this.el.stack.textContent = `layers (top first): ${stack}`;
+      this.lastStack = stack;
+    }
   }
 
   /** Show or hide the timing line. */

@@ -42,10 +42,15 @@ export function layout(input: LayoutInput): Layout {
   // of the column, where the head — right of the chest in the 45° view — is clear of it)
   const column = input.column + 8;
   const roomy = W - right - column >= 0.75 * (H - bottom);
-  const cx = Math.max((W - right) / 2, roomy ? (column + W - right) / 2 : Math.min(column + 150, W - right - 150));
+  const cx = Math.max(
+    (W - right) / 2,
+    roomy ? (column + W - right) / 2 : Math.min(column + 150, W - right - 150),
+  );
   const left = Math.max(0, 2 * cx - (W - right));
   return {
-    left, right, bottom,
+    left,
+    right,
+    bottom,
     plot: input.plot ? { width: Math.max(200, W - right - 24), height: PLOT_HEIGHT - 16 } : null,
   };
 }

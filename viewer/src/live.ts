@@ -61,18 +61,23 @@ export function startLive(canvas: HTMLCanvasElement): RespiraViewer {
   const panel = new Panel(settings, {
     restage: () => restage(),
     replayEvent: () => guard("replay the event", () => perf.triggerEvent()),
-    idle: (on) => { perf.idle = on; },
+    idle: (on) => {
+      perf.idle = on;
+    },
     rate: (v) => guard("rate", () => perf.command((b) => b.setRate(v, settings.transition))),
-    depth: () => guard("depth", () => perf.command((b) => b.setDepth(settings.low, settings.high, settings.transition))),
+    depth: () =>
+      guard("depth", () => perf.command((b) => b.setDepth(settings.low, settings.high, settings.transition))),
     balance: (v) => guard("balance", () => perf.command((b) => b.setBalance(v))),
-    applyPattern: () => guard("pattern", () => {
-      const pattern = customPattern(settings);
-      perf.command((b) => b.setPattern(pattern, settings.transition));
-    }),
-    push: () => guard("push", () => {
-      const layers = layersToPush(settings);
-      perf.command((b) => b.push(layers, settings.transition));
-    }),
+    applyPattern: () =>
+      guard("pattern", () => {
+        const pattern = customPattern(settings);
+        perf.command((b) => b.setPattern(pattern, settings.transition));
+      }),
+    push: () =>
+      guard("push", () => {
+        const layers = layersToPush(settings);
+        perf.command((b) => b.push(layers, settings.transition));
+      }),
     pop: () => guard("pop", () => perf.command((b) => b.pop(settings.transition))),
     plot: () => layout(),
     timing: (on) => info.showTiming(on),
@@ -103,7 +108,11 @@ export function startLive(canvas: HTMLCanvasElement): RespiraViewer {
     info.model(c.label);
     messages.clear("model");
     if (c.noTargets) {
-      messages.show("warning", c.noTargets, { key: "model", title: "This model cannot breathe", details: c.morphTargets });
+      messages.show("warning", c.noTargets, {
+        key: "model",
+        title: "This model cannot breathe",
+        details: c.morphTargets,
+      });
     }
   }
 
@@ -114,8 +123,11 @@ export function startLive(canvas: HTMLCanvasElement): RespiraViewer {
       const c = typeof source === "string" ? await loadUrl(source) : await loadFiles(source);
       showCharacter(c);
     } catch (error) {
-      messages.show("error", (error as Error).message +
-        (character ? ` — still showing ${character.label}.` : ""), { key: "model", title: "The model could not be loaded" });
+      messages.show(
+        "error",
+        (error as Error).message + (character ? ` — still showing ${character.label}.` : ""),
+        { key: "model", title: "The model could not be loaded" },
+      );
     } finally {
       messages.clear("loading");
     }
@@ -160,20 +172,34 @@ export function startLive(canvas: HTMLCanvasElement): RespiraViewer {
 
   // ----- layout and the loop ------------------------------------------------------------------
   function layout(): void {
-    const W = window.innerWidth, H = window.innerHeight;
+    const W = window.innerWidth,
+      H = window.innerHeight;
     const l = viewLayout({
-      width: W, height: H, panelClosed: panel.closed, plot: settings.plot, column: left.getBoundingClientRect().right,
+      width: W,
+      height: H,
+      panelClosed: panel.closed,
+      plot: settings.plot,
+      column: left.getBoundingClientRect().right,
     });
     plot.canvas.hidden = l.plot === null;
     if (l.plot) plot.resize(l.plot.width, l.plot.height);
-    stage3d.setSize(W, H, Math.min(2, window.devicePixelRatio || 1), { left: l.left, right: l.right, bottom: l.bottom });
+    stage3d.setSize(W, H, Math.min(2, window.devicePixelRatio || 1), {
+      left: l.left,
+      right: l.right,
+      bottom: l.bottom,
+    });
   }
   window.addEventListener("resize", layout);
   panel.onOpenClose(() => layout());
 
-  const stats = new FrameStats(() => bench(
-    new Performance(settings.state, settings.condition, { seed: settings.seed, idle: true }), perf, character, driver,
-  ));
+  const stats = new FrameStats(() =>
+    bench(
+      new Performance(settings.state, settings.condition, { seed: settings.seed, idle: true }),
+      perf,
+      character,
+      driver,
+    ),
+  );
   let last = -1;
 
   function tick(now: number): void {
@@ -208,14 +234,21 @@ export function startLive(canvas: HTMLCanvasElement): RespiraViewer {
   const ready = (async () => {
     await loadModel(AVATAR_URL);
     if (!character) {
-      messages.show("error", "The default avatar could not be loaded: build it with `respira avatar build` " +
-        "(or `make demo`) and serve the page with `respira view`.", { key: "avatar", title: "No avatar" });
+      messages.show(
+        "error",
+        "The default avatar could not be loaded: build it with `respira avatar build` " +
+          "(or `make demo`) and serve the page with `respira view`.",
+        { key: "avatar", title: "No avatar" },
+      );
     }
     if (url.model) await loadModel(url.model);
   })();
 
   return installViewerApi({
-    ready, stats, messages, stage: stage3d,
+    ready,
+    stats,
+    messages,
+    stage: stage3d,
     character: () => character,
     performance: () => perf,
     setState: (state, condition) => {

@@ -21,7 +21,11 @@ export class Messages {
    * Show `text`. A message with a `key` replaces the previous one with that key (e.g. the model's
    * "no breathing targets"); `seconds` > 0 closes it by itself.
    */
-  show(kind: Kind, text: string, options: { key?: string; seconds?: number; title?: string; details?: string } = {}): HTMLElement {
+  show(
+    kind: Kind,
+    text: string,
+    options: { key?: string; seconds?: number; title?: string; details?: string } = {},
+  ): HTMLElement {
     if (options.key) this.clear(options.key);
     const el = document.createElement("div");
     el.className = `message ${kind}`;
@@ -67,7 +71,8 @@ export class Messages {
 
   /** Close the messages with `key`. */
   clear(key: string): void {
-    for (const el of [...this.box.querySelectorAll<HTMLElement>(".message")]) if (el.dataset.key === key) el.remove();
+    for (const el of [...this.box.querySelectorAll<HTMLElement>(".message")])
+      if (el.dataset.key === key) el.remove();
   }
 
   /** The texts shown now (for tests). */

@@ -19,11 +19,13 @@
 import { CHOICES, CONDITIONS, type Condition } from "./presets.js";
 
 /** A checked option: its value, or the message saying what is wrong with it. */
-export type Checked<T> = { readonly ok: true; readonly value: T } | { readonly ok: false; readonly message: string };
+export type Checked<T> =
+  { readonly ok: true; readonly value: T } | { readonly ok: false; readonly message: string };
 
 const ok = <T>(value: T): Checked<T> => ({ ok: true, value });
 const problem = (message: string): Checked<never> => ({ ok: false, message });
-const refuse = (name: string, shown: string, why: string): Checked<never> => problem(`${name}: ${shown} ${why}`);
+const refuse = (name: string, shown: string, why: string): Checked<never> =>
+  problem(`${name}: ${shown} ${why}`);
 
 /** The largest seed (uint32). */
 export const SEED_MAX = 0xffffffff;
@@ -36,7 +38,7 @@ export const MAX_TIME = 3600;
 
 /** A value as a message names it: JSON (`"calm"`, `-1`, `true`), `missing` when absent. */
 export function show(value: unknown): string {
-  return value === undefined ? "missing" : JSON.stringify(value) ?? String(value);
+  return value === undefined ? "missing" : (JSON.stringify(value) ?? String(value));
 }
 
 /** A value as JSON, else as `String()` gives it (`undefined`). */
@@ -54,13 +56,15 @@ export function checkState(value: unknown, shown: string = show(value)): Checked
 
 /** `expressive` or `control`. */
 export function checkCondition(value: unknown, shown: string = show(value)): Checked<Condition> {
-  if (typeof value === "string" && (CONDITIONS as readonly string[]).includes(value)) return ok(value as Condition);
+  if (typeof value === "string" && (CONDITIONS as readonly string[]).includes(value))
+    return ok(value as Condition);
   return refuse("condition", shown, `is not one of ${CONDITIONS.join(", ")}`);
 }
 
 /** An integer in [0, 2³² − 1] (idle motion's seed). */
 export function checkSeed(value: unknown, shown: string = show(value)): Checked<number> {
-  if (typeof value === "number" && Number.isInteger(value) && value >= 0 && value <= SEED_MAX) return ok(value);
+  if (typeof value === "number" && Number.isInteger(value) && value >= 0 && value <= SEED_MAX)
+    return ok(value);
   return refuse("seed", shown, `is not an integer in [0, ${SEED_MAX}]`);
 }
 
@@ -72,13 +76,15 @@ export function checkBoolean(name: string, value: unknown): Checked<boolean> {
 
 /** A whole number of pixels in [16, 4096] (`width`, `height`). */
 export function checkPixels(name: string, value: unknown): Checked<number> {
-  if (typeof value === "number" && Number.isInteger(value) && value >= SIZE[0] && value <= SIZE[1]) return ok(value);
+  if (typeof value === "number" && Number.isInteger(value) && value >= SIZE[0] && value <= SIZE[1])
+    return ok(value);
   return refuse(name, show(value), `is not a whole number of pixels in [${SIZE[0]}, ${SIZE[1]}]`);
 }
 
 /** Frames per second in [1, 240] (need not be whole). */
 export function checkFps(value: unknown): Checked<number> {
-  if (typeof value === "number" && Number.isFinite(value) && value >= FPS[0] && value <= FPS[1]) return ok(value);
+  if (typeof value === "number" && Number.isFinite(value) && value >= FPS[0] && value <= FPS[1])
+    return ok(value);
   return refuse("fps", show(value), `is not a number of frames per second in [${FPS[0]}, ${FPS[1]}]`);
 }
 
@@ -91,7 +97,8 @@ export function checkModel(value: unknown): Checked<string | null> {
 
 /** A time in [0, 3600] s (`seek`). */
 export function checkTime(value: unknown): Checked<number> {
-  if (typeof value === "number" && Number.isFinite(value) && value >= 0 && value <= MAX_TIME) return ok(value);
+  if (typeof value === "number" && Number.isFinite(value) && value >= 0 && value <= MAX_TIME)
+    return ok(value);
   return refuse("t", json(value), `is not a time in [0, ${MAX_TIME}] s`);
 }
 
@@ -111,7 +118,16 @@ export interface StageSettings {
 }
 
 /** The options `stage()` knows. */
-export const STAGE_OPTIONS = Object.freeze(["state", "condition", "width", "height", "fps", "seed", "idle", "model"]);
+export const STAGE_OPTIONS = Object.freeze([
+  "state",
+  "condition",
+  "width",
+  "height",
+  "fps",
+  "seed",
+  "idle",
+  "model",
+]);
 
 /** `stage()`'s options: the first problem found (unknown options first, then in the order above). */
 export function checkStageOptions(options: unknown): Checked<StageSettings> {
@@ -120,7 +136,8 @@ export function checkStageOptions(options: unknown): Checked<StageSettings> {
   }
   const r = options as Record<string, unknown>;
   for (const k of Object.keys(r)) {
-    if (!STAGE_OPTIONS.includes(k)) return problem(`${k}: unknown option (expected ${STAGE_OPTIONS.join(", ")})`);
+    if (!STAGE_OPTIONS.includes(k))
+      return problem(`${k}: unknown option (expected ${STAGE_OPTIONS.join(", ")})`);
   }
   const state = checkState(r.state);
   if (!state.ok) return state;
@@ -139,8 +156,14 @@ export function checkStageOptions(options: unknown): Checked<StageSettings> {
   const model = checkModel(r.model);
   if (!model.ok) return model;
   return ok({
-    state: state.value, condition: condition.value, width: width.value, height: height.value, fps: fps.value,
-    seed: seed.value, idle: idle.value, model: model.value,
+    state: state.value,
+    condition: condition.value,
+    width: width.value,
+    height: height.value,
+    fps: fps.value,
+    seed: seed.value,
+    idle: idle.value,
+    model: model.value,
   });
 }
 
@@ -164,11 +187,15 @@ export function checkFrameOptions(options: unknown): Checked<FrameSettings> {
     const present = checkBoolean("present", r.present);
     if (!present.ok) return present;
   }
-  if (r.read !== undefined && r.read !== "yuv420p") return refuse("read", JSON.stringify(r.read), 'is not "yuv420p"');
+  if (r.read !== undefined && r.read !== "yuv420p")
+    return refuse("read", JSON.stringify(r.read), 'is not "yuv420p"');
   if (r.read !== undefined && r.present === true) {
     return problem("read and present: true cannot be combined (a read frame is not shown)");
   }
-  return ok({ present: r.read === undefined && r.present !== false, read: r.read === undefined ? null : "yuv420p" });
+  return ok({
+    present: r.read === undefined && r.present !== false,
+    read: r.read === undefined ? null : "yuv420p",
+  });
 }
 
 // ----- URL parameters (text) --------------------------------------------------------------------

@@ -37,7 +37,10 @@ export class Panel {
   readonly gui: GUI;
   private readonly eventButton: Controller;
 
-  constructor(private readonly settings: Settings, actions: PanelActions) {
+  constructor(
+    private readonly settings: Settings,
+    actions: PanelActions,
+  ) {
     const gui = new GUI({ title: "Respira", width: PANEL_WIDTH });
     this.gui = gui;
     gui.domElement.id = "panel";
@@ -52,34 +55,72 @@ export class Panel {
     };
 
     const fStim = gui.addFolder("Stimulus (the study)");
-    fStim.add(settings, "state", [...CHOICES]).name("state").onChange(() => actions.restage());
-    fStim.add(settings, "condition", [...CONDITIONS]).name("condition").onChange(() => actions.restage());
+    fStim
+      .add(settings, "state", [...CHOICES])
+      .name("state")
+      .onChange(() => actions.restage());
+    fStim
+      .add(settings, "condition", [...CONDITIONS])
+      .name("condition")
+      .onChange(() => actions.restage());
     fStim.add(buttons, "restart").name("restart the stimulus (t = 0)");
     this.eventButton = fStim.add(buttons, "event").name("replay the event");
-    fStim.add(settings, "idle").name("idle motion").onChange((v: boolean) => actions.idle(v));
+    fStim
+      .add(settings, "idle")
+      .name("idle motion")
+      .onChange((v: boolean) => actions.idle(v));
 
     const fBreath = gui.addFolder("Breathing (commands to the breather)");
     fBreath.add(settings, "transition", [AT_CYCLE_END, IMMEDIATE]).name("transition");
-    fBreath.add(settings, "rate", 1, 120, 1).name("rate (breaths/min)").onFinishChange((v: number) => actions.rate(v));
-    fBreath.add(settings, "low", 0, 1, 0.01).name("depth: low (volume)").onFinishChange(() => actions.depth());
-    fBreath.add(settings, "high", 0, 1, 0.01).name("depth: high (volume)").onFinishChange(() => actions.depth());
-    fBreath.add(settings, "balance", 0, 1, 0.01).name("balance (1 chest, 0 belly)")
+    fBreath
+      .add(settings, "rate", 1, 120, 1)
+      .name("rate (breaths/min)")
+      .onFinishChange((v: number) => actions.rate(v));
+    fBreath
+      .add(settings, "low", 0, 1, 0.01)
+      .name("depth: low (volume)")
+      .onFinishChange(() => actions.depth());
+    fBreath
+      .add(settings, "high", 0, 1, 0.01)
+      .name("depth: high (volume)")
+      .onFinishChange(() => actions.depth());
+    fBreath
+      .add(settings, "balance", 0, 1, 0.01)
+      .name("balance (1 chest, 0 belly)")
       .onFinishChange((v: number) => actions.balance(v));
-    fBreath.add(settings, "kind", [...KINDS]).name("cycle kind").onChange(() => actions.applyPattern());
-    fBreath.add(settings, "ie", 0.1, 10, 0.05).name("I:E ratio").onFinishChange(() => actions.applyPattern());
-    fBreath.add(settings, "irregularity", 0, 0.5, 0.01).name("irregularity").onFinishChange(() => actions.applyPattern());
+    fBreath
+      .add(settings, "kind", [...KINDS])
+      .name("cycle kind")
+      .onChange(() => actions.applyPattern());
+    fBreath
+      .add(settings, "ie", 0.1, 10, 0.05)
+      .name("I:E ratio")
+      .onFinishChange(() => actions.applyPattern());
+    fBreath
+      .add(settings, "irregularity", 0, 0.5, 0.01)
+      .name("irregularity")
+      .onFinishChange(() => actions.applyPattern());
     fBreath.add(buttons, "apply").name("apply as the pattern");
 
     const fLayers = gui.addFolder("Layers (push and pop)");
     fLayers.add(settings, "layer", layerChoices()).name("layer");
     const repeat: Controller = fLayers.add(settings, "repeat", 1, 20, 1).name("repetitions");
-    fLayers.add(settings, "forever").name("repeat forever").onChange((v: boolean) => repeat.enable(!v));
+    fLayers
+      .add(settings, "forever")
+      .name("repeat forever")
+      .onChange((v: boolean) => repeat.enable(!v));
     fLayers.add(buttons, "push").name("push (uses the transition above)");
     fLayers.add(buttons, "pop").name("pop the top layer");
 
     const fView = gui.addFolder("View");
-    fView.add(settings, "plot").name("live plot").onChange(() => actions.plot());
-    fView.add(settings, "timing").name("frame timing").onChange((v: boolean) => actions.timing(v));
+    fView
+      .add(settings, "plot")
+      .name("live plot")
+      .onChange(() => actions.plot());
+    fView
+      .add(settings, "timing")
+      .name("frame timing")
+      .onChange((v: boolean) => actions.timing(v));
     fView.add(buttons, "open").name("open a model… (or drop one)");
     fView.add(buttons, "avatar").name("back to the default avatar");
   }
@@ -108,9 +149,14 @@ export class Panel {
   follow(perf: Performance): void {
     const s = this.settings;
     const top = perf.breather.state().layers[0];
-    const layer = (perf.condition === "expressive" ? perf.stimulus.pattern : null)?.layers.find((l) => l.name === top?.name);
+    const layer = (perf.condition === "expressive" ? perf.stimulus.pattern : null)?.layers.find(
+      (l) => l.name === top?.name,
+    );
     if (top && top.rate) s.rate = top.rate;
-    if (top) { s.low = top.depth[0]; s.high = top.depth[1]; }
+    if (top) {
+      s.low = top.depth[0];
+      s.high = top.depth[1];
+    }
     s.balance = perf.breather.balance();
     if (layer && (KINDS as readonly string[]).includes(layer.cycle.kind)) s.kind = layer.cycle.kind as Kind;
     this.refresh();

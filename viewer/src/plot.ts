@@ -60,10 +60,16 @@ export class Plot {
   }
 
   draw(now: number): void {
-    const ctx = this.ctx, W = this.cssW, H = this.cssH;
+    const ctx = this.ctx,
+      W = this.cssW,
+      H = this.cssH;
     if (!W || !H) return;
-    const left = 44, right = 12, top = 22, bottom = 22;
-    const pw = W - left - right, ph = H - top - bottom;
+    const left = 44,
+      right = 12,
+      top = 22,
+      bottom = 22;
+    const pw = W - left - right,
+      ph = H - top - bottom;
     const t0 = Math.max(0, now - WINDOW);
     const x = (t: number) => left + ((t - t0) / WINDOW) * pw;
     const y = (v: number) => top + (1 - v) * ph;
@@ -140,9 +146,13 @@ export class Plot {
       for (let k = this.count; k >= 1; k--) {
         const i = (this.head - k + CAP) % CAP;
         if (this.t[i] < t0 - 0.1) continue;
-        const px = x(this.t[i]), py = y(this.v[i]);
+        const px = x(this.t[i]),
+          py = y(this.v[i]);
         if (started) ctx.lineTo(px, py);
-        else { ctx.moveTo(px, py); started = true; }
+        else {
+          ctx.moveTo(px, py);
+          started = true;
+        }
       }
       ctx.stroke();
       ctx.lineWidth = 1;

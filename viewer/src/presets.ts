@@ -5,8 +5,17 @@
  */
 
 import {
-  STATES, affect, gestures, loadLibrary, neutral, state as studyState, useLibrary, type Affect, type Face,
-  type Layer, type Pattern,
+  STATES,
+  affect,
+  gestures,
+  loadLibrary,
+  neutral,
+  state as studyState,
+  useLibrary,
+  type Affect,
+  type Face,
+  type Layer,
+  type Pattern,
 } from "respira";
 import affectsDoc from "respira/spec/affects.json";
 import studyDoc from "respira/spec/study.json";
@@ -30,13 +39,16 @@ export type Presets = Record<string, Record<string, number>>;
 export const FACES: Presets = (facesDoc as { presets: Presets }).presets;
 
 /** The 52 ARKit face units, from the presets and the blink units idle motion uses. */
-export const FACE_UNITS: readonly string[] = Object.freeze([...new Set([
-  "eyeBlinkLeft", "eyeBlinkRight", ...Object.values(FACES).flatMap((p) => Object.keys(p)),
-])]);
+export const FACE_UNITS: readonly string[] = Object.freeze([
+  ...new Set(["eyeBlinkLeft", "eyeBlinkRight", ...Object.values(FACES).flatMap((p) => Object.keys(p))]),
+]);
 
 /** The face preset that shows with each gesture (spec/study.json pairs them the same way). */
 export const GESTURE_FACE: Readonly<Record<string, string>> = Object.freeze({
-  sigh: "sigh", yawn: "yawn", laugh: "laughter", startle: "startle",
+  sigh: "sigh",
+  yawn: "yawn",
+  laugh: "laughter",
+  startle: "startle",
 });
 
 /** A stimulus of the study, resolved: what `stage` plays. */
@@ -56,8 +68,13 @@ export interface Stimulus {
 export function stimulus(name: string): Stimulus {
   if (name === "neutral") {
     return {
-      name, pattern: neutral(), event: null, duration: NEUTRAL_DURATION, eventTime: null,
-      face: { preset: "neutral", weight: 1, timing: "constant" }, gesture: null,
+      name,
+      pattern: neutral(),
+      event: null,
+      duration: NEUTRAL_DURATION,
+      eventTime: null,
+      face: { preset: "neutral", weight: 1, timing: "constant" },
+      gesture: null,
       paper: "Quiet breathing: 15 breaths per minute, 5 to 25% of maximum volume (the control condition).",
     };
   }
@@ -69,8 +86,14 @@ export function stimulus(name: string): Stimulus {
   const g = gestures();
   const gesture = g.has(top.name) ? top.name : null;
   return {
-    name, pattern: affect(name), event: a.event, duration: a.duration, eventTime: a.eventTime,
-    face: a.face, gesture, paper: a.paper,
+    name,
+    pattern: affect(name),
+    event: a.event,
+    duration: a.duration,
+    eventTime: a.eventTime,
+    face: a.face,
+    gesture,
+    paper: a.paper,
   };
 }
 

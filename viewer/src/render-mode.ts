@@ -69,7 +69,12 @@ function fail(message: string): never {
 function nextFrame(): Promise<void> {
   return new Promise((resolve) => {
     let done = false;
-    const finish = () => { if (!done) { done = true; resolve(); } };
+    const finish = () => {
+      if (!done) {
+        done = true;
+        resolve();
+      }
+    };
     requestAnimationFrame(() => finish());
     setTimeout(finish, 100); // a hidden page has no animation frames; the pixels are drawn anyway
   });
@@ -100,11 +105,17 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
   let busy: Promise<unknown> = Promise.resolve();
 
   const ready = load(AVATAR_URL).then(
-    (c) => { character = c; stage3d.setCharacter(c); },
+    (c) => {
+      character = c;
+      stage3d.setCharacter(c);
+    },
     (error: Error) => {
-      throw new Error(`respiraRender.ready: the default avatar could not be loaded (${error.message}); ` +
-        "build it with `respira avatar build` and serve it with `respira view`");
-    });
+      throw new Error(
+        `respiraRender.ready: the default avatar could not be loaded (${error.message}); ` +
+          "build it with `respira avatar build` and serve it with `respira view`",
+      );
+    },
+  );
 
   // one call at a time, in the order made
   function serial<T>(f: () => Promise<T>): Promise<T> {
@@ -129,71 +140,76 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
 
   const api: RespiraRender = {
     ready,
-    stage: (raw) => serial(async () => {
-      const checked = checkStageOptions(raw);
-      if (!checked.ok) fail(checked.message);
-      const o = checked.value;
-      await ready;
-      const c = o.model ? await load(o.model) : (await load(AVATAR_URL));
-      if (c.noTargets) fail(`model: ${c.noTargets.replace(/`/g, "")}`); // a stimulus must breathe
-      if (c !== character || stage3d.character !== c) {
-        character = c;
-        stage3d.setCharacter(c);
-      }
-      if (!deforms.has(c)) deforms.set(c, CpuDeform.bake(c.root));
-      driver = new FaceDriver(c);
-      options = o;
-      c.rig.reset();
-      stage3d.setSize(o.width, o.height, 1);
-      canvas.style.width = `${o.width}px`;
-      canvas.style.height = `${o.height}px`;
-      restart();
-      show();
-      const p = perf as unknown as Performance;
-      return {
-        duration: p.stimulus.duration,
-        eventTime: p.stimulus.eventTime,
-        frames: Math.round(p.stimulus.duration * o.fps),
-      };
-    }),
-    seek: (raw) => serial(async () => {
-      if (!options || !perf) throw new Error("respiraRender.seek: call stage() first");
-      const checked = checkTime(raw);
-      if (!checked.ok) throw new Error(`respiraRender.seek: ${checked.message}`);
-      const t = checked.value;
-      const fps = options.fps;
-      let n = Math.floor(t * fps + 1e-9); // full steps to take
-      if (n / fps > t) n -= 1;
-      if (step < 0 || step > n || perf.time > t) restart();
-      const p = perf as Performance;
-      while (step < n) {
-        step += 1;
-        p.advanceTo(step / fps);
-      }
-      if (t > p.time) {
-        p.advanceTo(t); // the last, partial step: off the grid from now on
-        step = -1;
-      }
-      show();
-    }),
-    frame: (how) => serial(async (): Promise<Uint8Array | void> => {
-      if (!options) throw new Error("respiraRender.frame: call stage() first");
-      const checked = checkFrameOptions(how);
-      if (!checked.ok) throw new Error(`respiraRender.frame: ${checked.message}`);
-      const { present, read } = checked.value;
-      if (read) return stage3d.capture();
-      stage3d.render();
-      if (present) {
-        stage3d.renderer.getContext().finish();
-        await nextFrame();
-      }
-      return undefined;
-    }),
+    stage: (raw) =>
+      serial(async () => {
+        const checked = checkStageOptions(raw);
+        if (!checked.ok) fail(checked.message);
+        const o = checked.value;
+        await ready;
+        const c = o.model ? await load(o.model) : await load(AVATAR_URL);
+        if (c.noTargets) fail(`model: ${c.noTargets.replace(/`/g, "")}`); // a stimulus must breathe
+        if (c !== character || stage3d.character !== c) {
+          character = c;
+          stage3d.setCharacter(c);
+        }
+        if (!deforms.has(c)) deforms.set(c, CpuDeform.bake(c.root));
+        driver = new FaceDriver(c);
+        options = o;
+        c.rig.reset();
+        stage3d.setSize(o.width, o.height, 1);
+        canvas.style.width = `${o.width}px`;
+        canvas.style.height = `${o.height}px`;
+        restart();
+        show();
+        const p = perf as unknown as Performance;
+        return {
+          duration: p.stimulus.duration,
+          eventTime: p.stimulus.eventTime,
+          frames: Math.round(p.stimulus.duration * o.fps),
+        };
+      }),
+    seek: (raw) =>
+      serial(async () => {
+        if (!options || !perf) throw new Error("respiraRender.seek: call stage() first");
+        const checked = checkTime(raw);
+        if (!checked.ok) throw new Error(`respiraRender.seek: ${checked.message}`);
+        const t = checked.value;
+        const fps = options.fps;
+        let n = Math.floor(t * fps + 1e-9); // full steps to take
+        if (n / fps > t) n -= 1;
+        if (step < 0 || step > n || perf.time > t) restart();
+        const p = perf as Performance;
+        while (step < n) {
+          step += 1;
+          p.advanceTo(step / fps);
+        }
+        if (t > p.time) {
+          p.advanceTo(t); // the last, partial step: off the grid from now on
+          step = -1;
+        }
+        show();
+      }),
+    frame: (how) =>
+      serial(async (): Promise<Uint8Array | void> => {
+        if (!options) throw new Error("respiraRender.frame: call stage() first");
+        const checked = checkFrameOptions(how);
+        if (!checked.ok) throw new Error(`respiraRender.frame: ${checked.message}`);
+        const { present, read } = checked.value;
+        if (read) return stage3d.capture();
+        stage3d.render();
+        if (present) {
+          stage3d.renderer.getContext().finish();
+          await nextFrame();
+        }
+        return undefined;
+      }),
     state: () => {
       if (!perf) return { time: 0, volume: 0, weights: {} };
       const weights: Record<string, number> = { ...perf.breather.weights() };
       const f = perf.face(character?.presets ?? {});
-      FACE_UNITS.forEach((u, i) => { if (f.units[i] > 0) weights[u] = f.units[i]; });
+      FACE_UNITS.forEach((u, i) => {
+        if (f.units[i] > 0) weights[u] = f.units[i];
+      });
       return { time: perf.time, volume: perf.volume(), weights };
     },
   };

@@ -17,7 +17,14 @@ import type { Angles } from "./idle.js";
 
 /** The roles a rig can fill. */
 export const ROLES = [
-  "spine", "chest", "neck", "head", "upperArmL", "upperArmR", "lowerArmL", "lowerArmR",
+  "spine",
+  "chest",
+  "neck",
+  "head",
+  "upperArmL",
+  "upperArmR",
+  "lowerArmL",
+  "lowerArmR",
 ] as const;
 export type Role = (typeof ROLES)[number];
 
@@ -47,10 +54,14 @@ const VRM_ROLE: Record<Role, string[]> = {
 };
 
 const VRM_FINGERS = ["Index", "Middle", "Ring", "Little"].flatMap((f) =>
-  ["Proximal", "Intermediate", "Distal"].map((p) => f + p));
+  ["Proximal", "Intermediate", "Distal"].map((p) => f + p),
+);
 
 function key(name: string): string {
-  return name.replace(/^.*[:|]/, "").replace(/^mixamorig/i, "").toLowerCase();
+  return name
+    .replace(/^.*[:|]/, "")
+    .replace(/^mixamorig/i, "")
+    .toLowerCase();
 }
 
 class Joint {
@@ -81,7 +92,10 @@ export class Rig {
       for (const role of ROLES) {
         for (const name of VRM_ROLE[role]) {
           const node = vrm.humanoid.getRawBoneNode(name as never);
-          if (node) { this.joints[role] = new Joint(node); break; }
+          if (node) {
+            this.joints[role] = new Joint(node);
+            break;
+          }
         }
       }
       for (const f of VRM_FINGERS) {
@@ -102,7 +116,10 @@ export class Rig {
     for (const role of ROLES) {
       for (const name of NAMES[role]) {
         const node = byName.get(name);
-        if (node) { this.joints[role] = new Joint(node); break; }
+        if (node) {
+          this.joints[role] = new Joint(node);
+          break;
+        }
       }
     }
     for (const [k, node] of byName) {

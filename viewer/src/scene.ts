@@ -8,8 +8,19 @@
  */
 
 import {
-  Color, DirectionalLight, FramebufferTexture, HemisphereLight, LinearFilter, NeutralToneMapping,
-  PerspectiveCamera, Scene, SRGBColorSpace, UnsignedByteType, Vector3, WebGLRenderer, WebGLRenderTarget,
+  Color,
+  DirectionalLight,
+  FramebufferTexture,
+  HemisphereLight,
+  LinearFilter,
+  NeutralToneMapping,
+  PerspectiveCamera,
+  Scene,
+  SRGBColorSpace,
+  UnsignedByteType,
+  Vector3,
+  WebGLRenderer,
+  WebGLRenderTarget,
   type Texture,
 } from "three";
 
@@ -60,7 +71,10 @@ export class Stage3D {
 
   constructor(canvas: HTMLCanvasElement, preserveDrawingBuffer: boolean, antialias: Antialias = "msaa") {
     this.renderer = new WebGLRenderer({
-      canvas, antialias: antialias === "msaa", preserveDrawingBuffer, powerPreference: "high-performance",
+      canvas,
+      antialias: antialias === "msaa",
+      preserveDrawingBuffer,
+      powerPreference: "high-performance",
     });
     this.fxaa = antialias === "fxaa" ? new Fxaa() : null;
     this.renderer.outputColorSpace = SRGBColorSpace;
@@ -91,12 +105,16 @@ export class Stage3D {
   /** Place the camera and the lights for the current character and canvas. */
   frame(): void {
     const c = this.character;
-    const W = this.width, H = this.height;
-    const left = this.insets.left ?? 0, right = this.insets.right, bottom = this.insets.bottom;
+    const W = this.width,
+      H = this.height;
+    const left = this.insets.left ?? 0,
+      right = this.insets.right,
+      bottom = this.insets.bottom;
     // the scale fits the upper body in the area the panel and the plot leave; the chest goes to
     // the centre of that area, moved right of a `left` column (the info box) when one is given
     const free = { w: Math.max(1, W - right), h: Math.max(1, H - bottom) };
-    const cx = left + Math.max(1, W - left - right) / 2, cy = free.h / 2;
+    const cx = left + Math.max(1, W - left - right) / 2,
+      cy = free.h / 2;
     const height = c ? c.height : 1.8;
     // aimed at the chest (a little above the nipple line, at the sternum), framing the upper
     // body: up to the crown with a small margin, and as far down (about the hips)
@@ -105,9 +123,11 @@ export class Stage3D {
     const halfW = (c ? c.halfWidth : 0.3) * 1.25;
     const t = Math.tan((CAMERA_FOV * Math.PI) / 360);
     // a larger virtual image whose centre (the camera's axis) lands on (cx, cy) of the canvas
-    const fullW = W + 2 * Math.abs(W / 2 - cx), fullH = H + 2 * Math.abs(H / 2 - cy);
-    const offX = fullW / 2 - cx, offY = fullH / 2 - cy;
-    const need = Math.max(halfH, halfW * free.h / free.w);
+    const fullW = W + 2 * Math.abs(W / 2 - cx),
+      fullH = H + 2 * Math.abs(H / 2 - cy);
+    const offX = fullW / 2 - cx,
+      offY = fullH / 2 - cy;
+    const need = Math.max(halfH, (halfW * free.h) / free.w);
     const distance = (need * fullH) / (free.h * t);
     const az = (CAMERA_AZIMUTH * Math.PI) / 180;
     const dir = new Vector3(-Math.sin(az), 0, Math.cos(az)); // towards the character's right (−X)
@@ -135,15 +155,27 @@ export class Stage3D {
   }
 
   /** Where the camera is and looks, and the framing landmarks (for tests and debugging). */
-  describe(): { camera: number[]; target: number[]; azimuth: number; chest: number[]; top: number; halfWidth: number; height: number } | null {
+  describe(): {
+    camera: number[];
+    target: number[];
+    azimuth: number;
+    chest: number[];
+    top: number;
+    halfWidth: number;
+    height: number;
+  } | null {
     const c = this.character;
     if (!c) return null;
     const target = this.target;
     const d = this.camera.position.clone().sub(target);
     return {
-      camera: this.camera.position.toArray(), target: target.toArray(),
+      camera: this.camera.position.toArray(),
+      target: target.toArray(),
       azimuth: (Math.atan2(-d.x, d.z) * 180) / Math.PI, // degrees towards the character's right
-      chest: c.chest.toArray(), top: c.top, halfWidth: c.halfWidth, height: c.height,
+      chest: c.chest.toArray(),
+      top: c.top,
+      halfWidth: c.halfWidth,
+      height: c.height,
     };
   }
 
@@ -159,21 +191,33 @@ export class Stage3D {
    */
   capture(): Uint8Array {
     const r = this.renderer;
-    const w = r.domElement.width, h = r.domElement.height;
+    const w = r.domElement.width,
+      h = r.domElement.height;
     r.render(this.scene, this.camera);
     let picture: Texture;
     if (this.fxaa) {
-      if (!(this.picture instanceof WebGLRenderTarget) || this.picture.width !== w || this.picture.height !== h) {
+      if (
+        !(this.picture instanceof WebGLRenderTarget) ||
+        this.picture.width !== w ||
+        this.picture.height !== h
+      ) {
         this.picture?.dispose();
         this.picture = new WebGLRenderTarget(w, h, {
-          type: UnsignedByteType, minFilter: LinearFilter, magFilter: LinearFilter, depthBuffer: false,
+          type: UnsignedByteType,
+          minFilter: LinearFilter,
+          magFilter: LinearFilter,
+          depthBuffer: false,
           generateMipmaps: false,
         });
       }
       this.fxaa.apply(r, this.picture);
       picture = this.picture.texture;
     } else {
-      if (!(this.picture instanceof FramebufferTexture) || this.picture.image.width !== w || this.picture.image.height !== h) {
+      if (
+        !(this.picture instanceof FramebufferTexture) ||
+        this.picture.image.width !== w ||
+        this.picture.image.height !== h
+      ) {
         this.picture?.dispose();
         this.picture = new FramebufferTexture(w, h);
         this.picture.minFilter = this.picture.magFilter = LinearFilter; // yuv.ts's chroma taps

@@ -24,25 +24,47 @@
  * `inspiration_onset` of a layer named after a gesture, a gesture face starts then.
  */
 
-import {
-  Breather, IMMEDIATE, type Event, type Layer, type Pattern, type Transition,
-} from "respira";
+import { Breather, IMMEDIATE, type Event, type Layer, type Pattern, type Transition } from "respira";
 import { BreathBinding } from "respira/three";
 
 import type { Character } from "./character.js";
 import { FaceDriver } from "./character.js";
 import { idlePose, restPose, type Angles, type IdlePose } from "./idle.js";
-import { FACE_UNITS, GESTURE_FACE, gestureLayer, stimulus, type Condition, type Stimulus } from "./presets.js";
+import {
+  FACE_UNITS,
+  GESTURE_FACE,
+  gestureLayer,
+  stimulus,
+  type Condition,
+  type Stimulus,
+} from "./presets.js";
 import type { Role } from "./rig.js";
 
 const DEG = Math.PI / 180;
 /** Seconds a face takes to come in at the event. */
-export const ONSET: Readonly<Record<string, number>> = Object.freeze({ startle: 0.15, surprise: 0.25, disgust: 0.5 });
+export const ONSET: Readonly<Record<string, number>> = Object.freeze({
+  startle: 0.15,
+  surprise: 0.25,
+  disgust: 0.5,
+});
 const DEFAULT_ONSET = 0.3;
 /** Seconds a gesture's face takes to go after its expiration. */
-export const RELEASE: Readonly<Record<string, number>> = Object.freeze({ sigh: 0.4, yawn: 0.3, laugh: 0.5, startle: 1.2 });
-const PULL: Readonly<Partial<Record<Role, number>>> = Object.freeze({ neck: -9 * DEG, head: -6 * DEG, chest: -1.5 * DEG });
-const NOD: Readonly<Partial<Record<Role, number>>> = Object.freeze({ neck: 1.0 * DEG, head: 1.2 * DEG, chest: 0.4 * DEG });
+export const RELEASE: Readonly<Record<string, number>> = Object.freeze({
+  sigh: 0.4,
+  yawn: 0.3,
+  laugh: 0.5,
+  startle: 1.2,
+});
+const PULL: Readonly<Partial<Record<Role, number>>> = Object.freeze({
+  neck: -9 * DEG,
+  head: -6 * DEG,
+  chest: -1.5 * DEG,
+});
+const NOD: Readonly<Partial<Record<Role, number>>> = Object.freeze({
+  neck: 1.0 * DEG,
+  head: 1.2 * DEG,
+  chest: 0.4 * DEG,
+});
 const BLINK_L = FACE_UNITS.indexOf("eyeBlinkLeft");
 const BLINK_R = FACE_UNITS.indexOf("eyeBlinkRight");
 const JAW = FACE_UNITS.indexOf("jawOpen");
@@ -58,14 +80,18 @@ export class GestureTiming {
   private readonly T: number;
   private readonly p1: number;
 
-  constructor(readonly layer: Layer, release: number) {
+  constructor(
+    readonly layer: Layer,
+    release: number,
+  ) {
     const c = layer.cycle;
     const T = c.length ?? 60 / layer.rate;
     this.T = T;
     this.p1 = c.postInspiratoryPause;
     const pulses: [number, number][] = [];
     for (let k = c.peakIndex; k + 1 < c.taus.length; k++) {
-      const a = c.taus[k] * T + this.p1, b = c.taus[k + 1] * T + this.p1;
+      const a = c.taus[k] * T + this.p1,
+        b = c.taus[k + 1] * T + this.p1;
       if (c.shape[k + 1] < c.shape[k] && b - a <= 0.16 && k + 2 < c.taus.length) pulses.push([a, b]);
     }
     this.pulses = pulses;
@@ -85,7 +111,7 @@ export class GestureTiming {
 
   /** The chuckle pulse at x, in [0, 1] (0 outside the chuckles). */
   pulse(x: number): number {
-    for (const [a, b] of this.pulses) if (x >= a && x < b) return Math.sin(Math.PI * (x - a) / (b - a));
+    for (const [a, b] of this.pulses) if (x >= a && x < b) return Math.sin((Math.PI * (x - a)) / (b - a));
     return 0;
   }
 }
@@ -161,8 +187,14 @@ export class Performance {
   private readonly mix: Record<string, number> = {};
   private readonly pose: IdlePose = restPose();
   private readonly angles: Record<Role, Angles> = {
-    spine: [0, 0, 0], chest: [0, 0, 0], neck: [0, 0, 0], head: [0, 0, 0],
-    upperArmL: [0, 0, 0], upperArmR: [0, 0, 0], lowerArmL: [0, 0, 0], lowerArmR: [0, 0, 0],
+    spine: [0, 0, 0],
+    chest: [0, 0, 0],
+    neck: [0, 0, 0],
+    head: [0, 0, 0],
+    upperArmL: [0, 0, 0],
+    upperArmR: [0, 0, 0],
+    lowerArmL: [0, 0, 0],
+    lowerArmR: [0, 0, 0],
   };
 
   constructor(state: string, condition: Condition, options: PerformanceOptions = {}) {
@@ -176,11 +208,33 @@ export class Performance {
     this._eventAt = s.eventTime;
     const face = s.face;
     if (face.timing === "gesture" && s.gesture) {
-      this.addTrack({ preset: face.preset, weight: face.weight, start: 0, kind: "gesture", gesture: timing(s.gesture), name: s.gesture });
+      this.addTrack({
+        preset: face.preset,
+        weight: face.weight,
+        start: 0,
+        kind: "gesture",
+        gesture: timing(s.gesture),
+        name: s.gesture,
+      });
     } else if (face.timing === "event") {
-      if (s.eventTime !== null) this.addTrack({ preset: face.preset, weight: face.weight, start: s.eventTime, kind: "event", gesture: null, name: "" });
+      if (s.eventTime !== null)
+        this.addTrack({
+          preset: face.preset,
+          weight: face.weight,
+          start: s.eventTime,
+          kind: "event",
+          gesture: null,
+          name: "",
+        });
     } else {
-      this.addTrack({ preset: face.preset, weight: face.weight, start: 0, kind: "constant", gesture: null, name: "" });
+      this.addTrack({
+        preset: face.preset,
+        weight: face.weight,
+        start: 0,
+        kind: "constant",
+        gesture: null,
+        name: "",
+      });
     }
     if (s.name === "startle" && s.eventTime !== null) this.pulls.push(s.eventTime);
     this.drain();
@@ -197,8 +251,11 @@ export class Performance {
   }
 
   private addTrack(t: Track): void {
-    if (t.kind === "gesture" && this.tracks.some((o) => o.kind === "gesture" && o.name === t.name &&
-      Math.abs(o.start - t.start) < 1e-6)) return;
+    if (
+      t.kind === "gesture" &&
+      this.tracks.some((o) => o.kind === "gesture" && o.name === t.name && Math.abs(o.start - t.start) < 1e-6)
+    )
+      return;
     this.tracks.push(t);
   }
 
@@ -212,7 +269,8 @@ export class Performance {
     if (!this._eventDone && e !== null && e <= t) {
       this.breather.update(Math.max(0, e - this.breather.time));
       this._eventDone = true;
-      if (this.condition === "expressive" && this.stimulus.event) this.breather.setPattern(this.stimulus.event, IMMEDIATE);
+      if (this.condition === "expressive" && this.stimulus.event)
+        this.breather.setPattern(this.stimulus.event, IMMEDIATE);
       this.marks.push({ time: e, type: "event", layer: this.stimulus.name });
     }
     this.breather.update(Math.max(0, t - this.breather.time));
@@ -227,8 +285,17 @@ export class Performance {
     this._eventAt = t;
     this._eventDone = true;
     if (this.condition === "expressive" && s.event) this.breather.setPattern(s.event, IMMEDIATE);
-    for (let i = this.tracks.length - 1; i >= 0; i--) if (this.tracks[i].kind === "event") this.tracks.splice(i, 1);
-    if (s.face.timing === "event") this.addTrack({ preset: s.face.preset, weight: s.face.weight, start: t, kind: "event", gesture: null, name: "" });
+    for (let i = this.tracks.length - 1; i >= 0; i--)
+      if (this.tracks[i].kind === "event") this.tracks.splice(i, 1);
+    if (s.face.timing === "event")
+      this.addTrack({
+        preset: s.face.preset,
+        weight: s.face.weight,
+        start: t,
+        kind: "event",
+        gesture: null,
+        name: "",
+      });
     if (s.name === "startle") this.pulls.push(t);
     this.marks.push({ time: t, type: "event", layer: s.name });
     this.drain();
@@ -244,10 +311,21 @@ export class Performance {
     for (const ev of this.breather.drainEvents() as Event[]) {
       if (ev.type === "inspiration_onset" && GESTURE_FACE[ev.layer] && ev.time > 0) {
         const g = timing(ev.layer);
-        const already = this.tracks.some((o) => o.kind === "event" && o.preset === GESTURE_FACE[ev.layer] &&
-          Math.abs(o.start - ev.time) < 1e-6);
-        if (g && !already) this.addTrack({ preset: GESTURE_FACE[ev.layer], weight: 1, start: ev.time, kind: "gesture", gesture: g, name: ev.layer });
-        if (ev.layer === "startle" && !this.pulls.some((p) => Math.abs(p - ev.time) < 1e-6)) this.pulls.push(ev.time);
+        const already = this.tracks.some(
+          (o) =>
+            o.kind === "event" && o.preset === GESTURE_FACE[ev.layer] && Math.abs(o.start - ev.time) < 1e-6,
+        );
+        if (g && !already)
+          this.addTrack({
+            preset: GESTURE_FACE[ev.layer],
+            weight: 1,
+            start: ev.time,
+            kind: "gesture",
+            gesture: g,
+            name: ev.layer,
+          });
+        if (ev.layer === "startle" && !this.pulls.some((p) => Math.abs(p - ev.time) < 1e-6))
+          this.pulls.push(ev.time);
       }
       this.marks.push({ time: ev.time, type: ev.type, layer: ev.layer });
     }
@@ -272,7 +350,11 @@ export class Performance {
   }
 
   /** The facial display now: weights per FACE_UNITS index (idle blinks included). */
-  face(presets: Record<string, Record<string, number>>): { units: Float32Array; mix: Record<string, number>; blink: number } {
+  face(presets: Record<string, Record<string, number>>): {
+    units: Float32Array;
+    mix: Record<string, number>;
+    blink: number;
+  } {
     const t = this._time;
     const units = this.units;
     units.fill(0);
@@ -308,14 +390,18 @@ export class Performance {
   joints(): { angles: Record<Role, Angles>; fingersL: number; fingersR: number } {
     const t = this._time;
     const a = this.angles;
-    let fingersL = 0, fingersR = 0;
+    let fingersL = 0,
+      fingersR = 0;
     if (this.idle) {
       const p = idlePose(this.seed, t, this.pose);
       for (const role of Object.keys(a) as Role[]) {
         const src = p[role];
-        a[role][0] = src[0]; a[role][1] = src[1]; a[role][2] = src[2];
+        a[role][0] = src[0];
+        a[role][1] = src[1];
+        a[role][2] = src[2];
       }
-      fingersL = p.fingersL; fingersR = p.fingersR;
+      fingersL = p.fingersL;
+      fingersR = p.fingersR;
     } else {
       for (const role of Object.keys(a) as Role[]) a[role][0] = a[role][1] = a[role][2] = 0;
     }

@@ -49,14 +49,18 @@ export class Rolling {
   private readonly buf: Float64Array;
   private i = 0;
   private n = 0;
-  constructor(size: number) { this.buf = new Float64Array(size); }
+  constructor(size: number) {
+    this.buf = new Float64Array(size);
+  }
   add(x: number): void {
     this.sum += x - this.buf[this.i];
     this.buf[this.i] = x;
     this.i = (this.i + 1) % this.buf.length;
     this.n = Math.min(this.buf.length, this.n + 1);
   }
-  get mean(): number { return this.n ? this.sum / this.n : 0; }
+  get mean(): number {
+    return this.n ? this.sum / this.n : 0;
+  }
 }
 
 const WINDOW = 120;
@@ -74,7 +78,9 @@ export class FrameStats {
   constructor(private readonly bench: () => Bench) {}
 
   /** Frames counted so far. */
-  get frames(): number { return this.count; }
+  get frames(): number {
+    return this.count;
+  }
 
   /**
    * Count one frame: its parts, `since` the previous frame began (ms, null for the first frame:
@@ -89,16 +95,23 @@ export class FrameStats {
     this.count++;
     const w = this.waiting;
     if (!w) return;
-    w.acc.breathing += parts.breathing; w.acc.display += parts.display;
-    w.acc.render += parts.render; w.acc.overlay += parts.overlay;
+    w.acc.breathing += parts.breathing;
+    w.acc.display += parts.display;
+    w.acc.render += parts.render;
+    w.acc.overlay += parts.overlay;
     w.acc.frames++;
     if (w.acc.frames > 1) w.acc.interval += dt;
     if (w.acc.frames >= w.until) {
       this.waiting = null;
       const n = w.acc.frames;
       w.resolve({
-        frames: n, breathing: w.acc.breathing / n, display: w.acc.display / n, render: w.acc.render / n,
-        overlay: w.acc.overlay / n, interval: w.acc.interval / Math.max(1, n - 1), ...this.bench(),
+        frames: n,
+        breathing: w.acc.breathing / n,
+        display: w.acc.display / n,
+        render: w.acc.render / n,
+        overlay: w.acc.overlay / n,
+        interval: w.acc.interval / Math.max(1, n - 1),
+        ...this.bench(),
       });
     }
   }
@@ -106,24 +119,34 @@ export class FrameStats {
   /** The rolling means. */
   snapshot(): Stats {
     return {
-      frames: this.count, breathing: this.breathing.mean, display: this.display.mean,
-      render: this.render.mean, overlay: this.overlay.mean, interval: this.interval.mean,
+      frames: this.count,
+      breathing: this.breathing.mean,
+      display: this.display.mean,
+      render: this.render.mean,
+      overlay: this.overlay.mean,
+      interval: this.interval.mean,
     };
   }
 
   /** The means over the next `frames` frames, then the benchmark (a new call replaces a pending one). */
   measure(frames: number): Promise<Stats> {
     return new Promise((resolve) => {
-      this.waiting = { until: frames, acc: { frames: 0, breathing: 0, display: 0, render: 0, overlay: 0, interval: 0 }, resolve };
+      this.waiting = {
+        until: frames,
+        acc: { frames: 0, breathing: 0, display: 0, render: 0, overlay: 0, interval: 0 },
+        resolve,
+      };
     });
   }
 }
 
 /** The timing line: `frame 87.0 ms (11 fps) · breathing 1.0 µs · face+idle 40 µs · render 0.65 ms`. */
 export function timingText(s: Stats): string {
-  return `frame ${s.interval.toFixed(1)} ms (${(1000 / Math.max(1e-3, s.interval)).toFixed(0)} fps) · ` +
+  return (
+    `frame ${s.interval.toFixed(1)} ms (${(1000 / Math.max(1e-3, s.interval)).toFixed(0)} fps) · ` +
     `breathing ${(s.breathing * 1000).toFixed(1)} µs · face+idle ${(s.display * 1000).toFixed(0)} µs · ` +
-    `render ${s.render.toFixed(2)} ms`;
+    `render ${s.render.toFixed(2)} ms`
+  );
 }
 
 /**
@@ -131,10 +154,16 @@ export function timingText(s: Stats): string {
  * 20,000 breathing updates of 1/60 s, 2,000 face + idle motion updates; then `live` is put back on
  * the character.
  */
-export function bench(scratch: Performance, live: Performance, character: Character | null, driver: FaceDriver | null): Bench {
+export function bench(
+  scratch: Performance,
+  live: Performance,
+  character: Character | null,
+  driver: FaceDriver | null,
+): Bench {
   const p = scratch;
   const c = character;
-  const N = 20_000, M = 2_000;
+  const N = 20_000,
+    M = 2_000;
   let t = performance.now();
   for (let i = 0; i < N; i++) {
     p.advanceTo(p.time + 1 / 60);

@@ -20,7 +20,15 @@ export interface RespiraViewer {
   /** Load a model from a URL (as `?model=`); resolves when shown or the message is up. */
   loadModel(url: string): Promise<void>;
   /** The camera and the character's framing landmarks (model space, metres for the default avatar). */
-  view(): { camera: number[]; target: number[]; azimuth: number; chest: number[]; top: number; halfWidth: number; height: number } | null;
+  view(): {
+    camera: number[];
+    target: number[];
+    azimuth: number;
+    chest: number[];
+    top: number;
+    halfWidth: number;
+    height: number;
+  } | null;
   /** Measure the per-frame costs for `frames` frames from now. */
   measure(frames: number): Promise<Stats>;
 }
@@ -56,7 +64,10 @@ export function installViewerApi(page: LivePage): RespiraViewer {
     performance: () => {
       const perf = page.performance();
       return {
-        state: perf.stimulus.name, condition: perf.condition, time: perf.time, volume: perf.volume(),
+        state: perf.stimulus.name,
+        condition: perf.condition,
+        time: perf.time,
+        volume: perf.volume(),
         layers: perf.breather.layers,
       };
     },

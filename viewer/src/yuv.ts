@@ -14,12 +14,22 @@
  */
 
 import {
-  GLSL3, Mesh, NearestFilter, OrthographicCamera, PlaneGeometry, RawShaderMaterial, Scene, UnsignedByteType,
-  WebGLRenderTarget, type Texture, type WebGLRenderer,
+  GLSL3,
+  Mesh,
+  NearestFilter,
+  OrthographicCamera,
+  PlaneGeometry,
+  RawShaderMaterial,
+  Scene,
+  UnsignedByteType,
+  WebGLRenderTarget,
+  type Texture,
+  type WebGLRenderer,
 } from "three";
 
 /** Kr and Kb of BT.709. */
-const KR = 0.2126, KB = 0.0722;
+const KR = 0.2126,
+  KB = 0.0722;
 /** A GLSL float literal (GLSL ES 3.00 has no implicit int → float). */
 const f = (x: number): string => (Number.isInteger(x) ? x.toFixed(1) : String(x));
 
@@ -41,7 +51,9 @@ const vec3 LUMA = vec3(${f(KR)}, ${f(1 - KR - KB)}, ${f(KB)});
 
 // The Y plane: the first height/2 rows of the output (stride = width/2 texels, so a row holds
 // 2·width bytes, exactly two of the picture's rows). Pixels are fetched unfiltered.
-const lumaShader = common + /* glsl */ `
+const lumaShader =
+  common +
+  /* glsl */ `
 float luma(int b) {
   vec3 c = texelFetch(picture, ivec2(b % width, height - 1 - b / width), 0).rgb;
   return floor(16.0 + 219.0 * dot(c, LUMA) + 0.5);
@@ -53,7 +65,9 @@ void main() {
 
 // U then V, after the Y plane. A chroma sample is the mean of its 2×2 pixels: one bilinear
 // fetch at their common corner.
-const chromaShader = common + /* glsl */ `
+const chromaShader =
+  common +
+  /* glsl */ `
 float chroma(int b) {
   b -= width * height;
   int cw = width / 2, ch = height / 2;
@@ -89,7 +103,10 @@ export class Yuv420p {
   private target: WebGLRenderTarget | null = null;
   private buffer = new Uint8Array(0);
   private readonly uniforms = {
-    picture: { value: null as Texture | null }, width: { value: 0 }, height: { value: 0 }, stride: { value: 0 },
+    picture: { value: null as Texture | null },
+    width: { value: 0 },
+    height: { value: 0 },
+    stride: { value: 0 },
   };
   private readonly luma: Mesh;
   private readonly chroma: Mesh;
@@ -97,10 +114,16 @@ export class Yuv420p {
   private readonly camera = new OrthographicCamera(-1, 1, 1, -1, 0, 1);
 
   constructor() {
-    const material = (name: string, fragmentShader: string) => new RawShaderMaterial({
-      name, uniforms: this.uniforms, vertexShader, fragmentShader, glslVersion: GLSL3, depthTest: false,
-      depthWrite: false,
-    });
+    const material = (name: string, fragmentShader: string) =>
+      new RawShaderMaterial({
+        name,
+        uniforms: this.uniforms,
+        vertexShader,
+        fragmentShader,
+        glslVersion: GLSL3,
+        depthTest: false,
+        depthWrite: false,
+      });
     this.luma = new Mesh(new PlaneGeometry(2, 2), material("respira-yuv420p-y", lumaShader));
     this.chroma = new Mesh(new PlaneGeometry(2, 2), material("respira-yuv420p-uv", chromaShader));
     for (const m of [this.luma, this.chroma]) {
@@ -118,7 +141,10 @@ export class Yuv420p {
     if (!this.target || this.target.width !== stride || this.target.height !== rows) {
       this.target?.dispose();
       this.target = new WebGLRenderTarget(stride, rows, {
-        type: UnsignedByteType, minFilter: NearestFilter, magFilter: NearestFilter, depthBuffer: false,
+        type: UnsignedByteType,
+        minFilter: NearestFilter,
+        magFilter: NearestFilter,
+        depthBuffer: false,
         generateMipmaps: false,
       });
       this.buffer = new Uint8Array(stride * rows * 4);

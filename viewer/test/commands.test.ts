@@ -23,8 +23,15 @@ describe("layer choices", () => {
 describe("the custom layer", () => {
   it("linear and sine take the I:E ratio", () => {
     for (const kind of ["linear", "sine"] as const) {
-      expect(customLayer(settings({ kind, ie: 2, rate: 20, low: 0.1, high: 0.4, irregularity: 0.05 }), 3)).toEqual({
-        name: "custom", cycle: { kind, ie_ratio: 2 }, rate: 20, depth: [0.1, 0.4], irregularity: 0.05, repeat: 3,
+      expect(
+        customLayer(settings({ kind, ie: 2, rate: 20, low: 0.1, high: 0.4, irregularity: 0.05 }), 3),
+      ).toEqual({
+        name: "custom",
+        cycle: { kind, ie_ratio: 2 },
+        rate: 20,
+        depth: [0.1, 0.4],
+        irregularity: 0.05,
+        repeat: 3,
       });
     }
   });
@@ -33,7 +40,12 @@ describe("the custom layer", () => {
     for (const kind of ["keyframe", "spline"] as const) {
       const layer = customLayer(settings({ kind, ie: 3 }), "infinite") as { cycle: unknown; repeat: unknown };
       expect(layer.cycle).toEqual({
-        kind, keyframes: [{ time: 0, volume: 0 }, { time: 0.75, volume: 1 }, { time: 1, volume: 0 }],
+        kind,
+        keyframes: [
+          { time: 0, volume: 0 },
+          { time: 0.75, volume: 1 },
+          { time: 1, volume: 0 },
+        ],
       });
       expect(layer.repeat).toBe("infinite");
     }
@@ -47,15 +59,23 @@ describe("the custom layer", () => {
   });
 
   it("bad values are refused with the runtime's message", () => {
-    expect(() => customPattern(settings({ low: 0.6, high: 0.25 }))).toThrow(/depth: \[0\.6, 0\.25\] must rise \(low < high\)/);
-    expect(() => customPattern(settings({ rate: 500 }))).toThrow(/rate: 500 is outside \[1, 120\] breaths\/min/);
+    expect(() => customPattern(settings({ low: 0.6, high: 0.25 }))).toThrow(
+      /depth: \[0\.6, 0\.25\] must rise \(low < high\)/,
+    );
+    expect(() => customPattern(settings({ rate: 500 }))).toThrow(
+      /rate: 500 is outside \[1, 120\] breaths\/min/,
+    );
   });
 });
 
 describe("the layers to push", () => {
   it("the custom layer, with its repetitions or for ever", () => {
-    expect(layersToPush(settings({ layer: CUSTOM, repeat: 4 })).map((l) => [l.name, l.repeat])).toEqual([["custom", 4]]);
-    expect(layersToPush(settings({ layer: CUSTOM, repeat: 4, forever: true })).map((l) => l.repeat)).toEqual([INFINITE]);
+    expect(layersToPush(settings({ layer: CUSTOM, repeat: 4 })).map((l) => [l.name, l.repeat])).toEqual([
+      ["custom", 4],
+    ]);
+    expect(layersToPush(settings({ layer: CUSTOM, repeat: 4, forever: true })).map((l) => l.repeat)).toEqual([
+      INFINITE,
+    ]);
   });
 
   it("a 1 s suspension", () => {
@@ -66,14 +86,24 @@ describe("the layers to push", () => {
   it("a gesture, all of its layers repeated", () => {
     const sigh = gestures().get("sigh") ?? [];
     const pushed = layersToPush(settings({ layer: "sigh", repeat: 2 }));
-    expect(pushed.map((l) => [l.name, l.repeat, l.rate, [...l.depth]])).toEqual(sigh.map((l) => [l.name, 2, l.rate, [...l.depth]]));
+    expect(pushed.map((l) => [l.name, l.repeat, l.rate, [...l.depth]])).toEqual(
+      sigh.map((l) => [l.name, 2, l.rate, [...l.depth]]),
+    );
     expect(pushed[0].cycle).toBe(sigh[0].cycle);
   });
 
   it("a state's pattern, the repetitions on its last layer (a pattern's base repeats for ever)", () => {
-    expect(layersToPush(settings({ layer: "panic", repeat: 3 })).map((l) => [l.name, l.repeat, l.rate])).toEqual([["panic", 3, 60]]);
+    expect(
+      layersToPush(settings({ layer: "panic", repeat: 3 })).map((l) => [l.name, l.repeat, l.rate]),
+    ).toEqual([["panic", 3, 60]]);
     const relief = layersToPush(settings({ layer: "relief", repeat: 3 }));
-    expect(relief.map((l) => [l.name, l.repeat])).toEqual([["sigh", 1], ["neutral", 3]]);
-    expect(layersToPush(settings({ layer: "relief", forever: true })).map((l) => l.repeat)).toEqual([1, INFINITE]);
+    expect(relief.map((l) => [l.name, l.repeat])).toEqual([
+      ["sigh", 1],
+      ["neutral", 3],
+    ]);
+    expect(layersToPush(settings({ layer: "relief", forever: true })).map((l) => l.repeat)).toEqual([
+      1,
+      INFINITE,
+    ]);
   });
 });

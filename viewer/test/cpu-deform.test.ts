@@ -4,8 +4,18 @@
  */
 
 import {
-  Bone, BufferGeometry, Float32BufferAttribute, Group, Matrix3, Matrix4, Mesh, MeshStandardMaterial,
-  Skeleton, SkinnedMesh, Uint16BufferAttribute, Vector3,
+  Bone,
+  BufferGeometry,
+  Float32BufferAttribute,
+  Group,
+  Matrix3,
+  Matrix4,
+  Mesh,
+  MeshStandardMaterial,
+  Skeleton,
+  SkinnedMesh,
+  Uint16BufferAttribute,
+  Vector3,
 } from "three";
 import { noise } from "respira";
 import { describe, expect, it } from "vitest";
@@ -18,7 +28,9 @@ function random(seed: number): () => number {
   return () => (noise(seed, serial++, 0, 0) + 1) / 2;
 }
 
-const N = 240, TARGETS = 5, BONES = 4;
+const N = 240,
+  TARGETS = 5,
+  BONES = 4;
 
 function geometry(rand: () => number, relative: boolean): BufferGeometry {
   const g = new BufferGeometry();
@@ -40,8 +52,12 @@ function geometry(rand: () => number, relative: boolean): BufferGeometry {
     // sparse: each target moves about a third of the vertices
     const dp = pos.map(() => (rand() < 0.33 ? (rand() - 0.5) * 0.2 : 0));
     const dn = nrm.map(() => (rand() < 0.2 ? (rand() - 0.5) * 0.3 : 0));
-    g.morphAttributes.position.push(new Float32BufferAttribute(relative ? dp : dp.map((d, i) => pos[i] + d), 3));
-    g.morphAttributes.normal.push(new Float32BufferAttribute(relative ? dn : dn.map((d, i) => nrm[i] + d), 3));
+    g.morphAttributes.position.push(
+      new Float32BufferAttribute(relative ? dp : dp.map((d, i) => pos[i] + d), 3),
+    );
+    g.morphAttributes.normal.push(
+      new Float32BufferAttribute(relative ? dn : dn.map((d, i) => nrm[i] + d), 3),
+    );
   }
   return g;
 }
@@ -49,7 +65,8 @@ function geometry(rand: () => number, relative: boolean): BufferGeometry {
 function skinned(seed: number, relative = true): { root: Group; mesh: SkinnedMesh; bones: Bone[] } {
   const rand = random(seed);
   const g = geometry(rand, relative);
-  const si: number[] = [], sw: number[] = [];
+  const si: number[] = [],
+    sw: number[] = [];
   for (let i = 0; i < N; i++) {
     const w = [rand(), rand(), rand() * 0.5, rand() < 0.5 ? 0 : rand()];
     const sum = w.reduce((a, b) => a + b, 0);
@@ -97,7 +114,10 @@ function referenceNormal(mesh: SkinnedMesh, i: number): Vector3 {
   for (let k = 0; k < 4; k++) {
     const w = g.getAttribute("skinWeight").getComponent(i, k);
     const b = g.getAttribute("skinIndex").getComponent(i, k);
-    const m = new Matrix4().multiplyMatrices(mesh.skeleton.bones[b].matrixWorld, mesh.skeleton.boneInverses[b]);
+    const m = new Matrix4().multiplyMatrices(
+      mesh.skeleton.bones[b].matrixWorld,
+      mesh.skeleton.boneInverses[b],
+    );
     m.premultiply(mesh.bindMatrixInverse).multiply(mesh.bindMatrix);
     for (let e = 0; e < 16; e++) sum.elements[e] += w * m.elements[e];
   }
@@ -107,8 +127,10 @@ function referenceNormal(mesh: SkinnedMesh, i: number): Vector3 {
 function expectDeformed(d: CpuDeform, mesh: SkinnedMesh): void {
   const pos = d.proxy.geometry.getAttribute("position");
   const nrm = d.proxy.geometry.getAttribute("normal");
-  const want = new Vector3(), got = new Vector3();
-  let worst = 0, worstNormal = 0;
+  const want = new Vector3(),
+    got = new Vector3();
+  let worst = 0,
+    worstNormal = 0;
   for (let i = 0; i < N; i++) {
     mesh.getVertexPosition(i, want);
     worst = Math.max(worst, got.fromBufferAttribute(pos, i).distanceTo(want));
@@ -150,10 +172,13 @@ describe("CpuDeform", () => {
     const [d] = CpuDeform.bake(root);
     root.updateMatrixWorld(true);
     d.update();
-    const got = new Vector3(), want = new Vector3();
+    const got = new Vector3(),
+      want = new Vector3();
     for (let i = 0; i < N; i++) {
       mesh.getVertexPosition(i, want);
-      expect(got.fromBufferAttribute(d.proxy.geometry.getAttribute("position"), i).distanceTo(want)).toBeLessThan(1e-6);
+      expect(
+        got.fromBufferAttribute(d.proxy.geometry.getAttribute("position"), i).distanceTo(want),
+      ).toBeLessThan(1e-6);
     }
     root.updateMatrixWorld(); // as the renderer does before drawing
     expect(d.proxy.matrixWorld.equals(mesh.matrixWorld)).toBe(true);

@@ -8,13 +8,32 @@ import { Breather, IMMEDIATE, affect } from "respira";
 import { describe, expect, it } from "vitest";
 
 import {
-  MAX_TIME, SEED_MAX, STAGE_OPTIONS, checkBoolean, checkCondition, checkFps, checkFrameOptions, checkModel,
-  checkPixels, checkSeed, checkStageOptions, checkState, checkTime, readLiveUrl, show, urlDepth, urlFlag, urlMode,
-  urlNumber, urlSeed, type Checked,
+  MAX_TIME,
+  SEED_MAX,
+  STAGE_OPTIONS,
+  checkBoolean,
+  checkCondition,
+  checkFps,
+  checkFrameOptions,
+  checkModel,
+  checkPixels,
+  checkSeed,
+  checkStageOptions,
+  checkState,
+  checkTime,
+  readLiveUrl,
+  show,
+  urlDepth,
+  urlFlag,
+  urlMode,
+  urlNumber,
+  urlSeed,
+  type Checked,
 } from "../src/options.js";
 import { CHOICES } from "../src/presets.js";
 
-const STATES = "neutral, excitement, relaxation, focus, pain, relief, boredom, anger, fear, panic, disgust, surprise, startle, sadness, joy";
+const STATES =
+  "neutral, excitement, relaxation, focus, pain, relief, boredom, anger, fear, panic, disgust, surprise, startle, sadness, joy";
 const VALID = { state: "joy", condition: "control", width: 64, height: 64, fps: 30 } as const;
 
 /** The value of an accepted option (fails the test with its message otherwise). */
@@ -54,8 +73,15 @@ describe("state", () => {
   });
 
   it.each([
-    ["calm", '"calm"'], ["", '""'], ["Panic", '"Panic"'], [" panic", '" panic"'], ["NaN", '"NaN"'],
-    [5, "5"], [null, "null"], [undefined, "missing"], [["panic"], '["panic"]'],
+    ["calm", '"calm"'],
+    ["", '""'],
+    ["Panic", '"Panic"'],
+    [" panic", '" panic"'],
+    ["NaN", '"NaN"'],
+    [5, "5"],
+    [null, "null"],
+    [undefined, "missing"],
+    [["panic"], '["panic"]'],
   ])("refuses %j, naming it", (v, shown) => {
     expect(message(checkState(v))).toBe(`state: ${shown} is not one of ${STATES}`);
   });
@@ -67,10 +93,15 @@ describe("condition", () => {
     expect(value(checkCondition("control"))).toBe("control");
   });
 
-  it.each([["both", '"both"'], ["", '""'], ["Control", '"Control"'], [1, "1"], [undefined, "missing"]])(
-    "refuses %j", (v, shown) => {
-      expect(message(checkCondition(v))).toBe(`condition: ${shown} is not one of expressive, control`);
-    });
+  it.each([
+    ["both", '"both"'],
+    ["", '""'],
+    ["Control", '"Control"'],
+    [1, "1"],
+    [undefined, "missing"],
+  ])("refuses %j", (v, shown) => {
+    expect(message(checkCondition(v))).toBe(`condition: ${shown} is not one of expressive, control`);
+  });
 });
 
 describe("seed", () => {
@@ -80,8 +111,14 @@ describe("seed", () => {
   });
 
   it.each([
-    [-1, "-1"], [SEED_MAX + 1, "4294967296"], [1.5, "1.5"], [NaN, "null"], [Infinity, "null"], ["5", '"5"'],
-    [null, "null"], [true, "true"],
+    [-1, "-1"],
+    [SEED_MAX + 1, "4294967296"],
+    [1.5, "1.5"],
+    [NaN, "null"],
+    [Infinity, "null"],
+    ["5", '"5"'],
+    [null, "null"],
+    [true, "true"],
   ])("refuses %j", (v, shown) => {
     // JSON has no NaN or Infinity: they are named null (as before the options moved here)
     expect(message(checkSeed(v))).toBe(`seed: ${shown} is not an integer in [0, 4294967295]`);
@@ -111,8 +148,16 @@ describe("render mode: booleans, sizes, fps, model, time", () => {
   it("fps is a number in [1, 240], not necessarily whole", () => {
     for (const n of [1, 29.97, 30, 240]) expect(value(checkFps(n))).toBe(n);
     const why = "is not a number of frames per second in [1, 240]";
-    for (const [v, shown] of [[0.5, "0.5"], [0, "0"], [241, "241"], [500, "500"], [NaN, "null"], [Infinity, "null"],
-      ["30", '"30"'], [undefined, "missing"]] as const) {
+    for (const [v, shown] of [
+      [0.5, "0.5"],
+      [0, "0"],
+      [241, "241"],
+      [500, "500"],
+      [NaN, "null"],
+      [Infinity, "null"],
+      ["30", '"30"'],
+      [undefined, "missing"],
+    ] as const) {
       expect(message(checkFps(v))).toBe(`fps: ${shown} ${why}`);
     }
   });
@@ -140,10 +185,18 @@ describe("render mode: booleans, sizes, fps, model, time", () => {
 describe("stage options", () => {
   it("fills in the defaults: seed 0, idle motion on, the default avatar", () => {
     expect(value(checkStageOptions(VALID))).toEqual({ ...VALID, seed: 0, idle: true, model: null });
-    expect(value(checkStageOptions({ ...VALID, seed: null, idle: null, model: null })))
-      .toEqual({ ...VALID, seed: 0, idle: true, model: null });
-    expect(value(checkStageOptions({ ...VALID, seed: 7, idle: false, model: "/models/a.glb" })))
-      .toEqual({ ...VALID, seed: 7, idle: false, model: "/models/a.glb" });
+    expect(value(checkStageOptions({ ...VALID, seed: null, idle: null, model: null }))).toEqual({
+      ...VALID,
+      seed: 0,
+      idle: true,
+      model: null,
+    });
+    expect(value(checkStageOptions({ ...VALID, seed: 7, idle: false, model: "/models/a.glb" }))).toEqual({
+      ...VALID,
+      seed: 7,
+      idle: false,
+      model: "/models/a.glb",
+    });
   });
 
   it.each([
@@ -159,7 +212,10 @@ describe("stage options", () => {
     [{ ...VALID, width: 64.5 }, "width: 64.5 is not a whole number of pixels in [16, 4096]"],
     [{ ...VALID, fps: 500 }, "fps: 500 is not a number of frames per second in [1, 240]"],
     [{ ...VALID, fps: 0.5 }, "fps: 0.5 is not a number of frames per second in [1, 240]"],
-    [{ state: "joy", condition: "control", width: 64, height: 64 }, "fps: missing is not a number of frames per second in [1, 240]"],
+    [
+      { state: "joy", condition: "control", width: 64, height: 64 },
+      "fps: missing is not a number of frames per second in [1, 240]",
+    ],
     [{ ...VALID, seed: -1 }, "seed: -1 is not an integer in [0, 4294967295]"],
     [{ ...VALID, idle: "yes" }, 'idle: "yes" is not true or false'],
     [{ ...VALID, model: "" }, 'model: "" is not a URL'],
@@ -168,9 +224,13 @@ describe("stage options", () => {
   });
 
   it("says the first problem: unknown options, then in the order of the API", () => {
-    expect(message(checkStageOptions({ state: "calm", condition: "both", speed: 1 }))).toMatch(/^speed: unknown option/);
+    expect(message(checkStageOptions({ state: "calm", condition: "both", speed: 1 }))).toMatch(
+      /^speed: unknown option/,
+    );
     expect(message(checkStageOptions({ state: "calm", condition: "both" }))).toMatch(/^state: "calm"/);
-    expect(message(checkStageOptions({ state: "joy", condition: "both", width: 1 }))).toMatch(/^condition: "both"/);
+    expect(message(checkStageOptions({ state: "joy", condition: "both", width: 1 }))).toMatch(
+      /^condition: "both"/,
+    );
     expect(message(checkStageOptions({ ...VALID, width: 1, height: 1, fps: 0 }))).toMatch(/^width: 1/);
     expect(message(checkStageOptions({ ...VALID, fps: 0, seed: -1, idle: 1, model: 2 }))).toMatch(/^fps: 0/);
     expect(message(checkStageOptions({ ...VALID, seed: -1, idle: 1, model: 2 }))).toMatch(/^seed: -1/);
@@ -185,12 +245,18 @@ describe("frame options", () => {
     expect(value(checkFrameOptions({ present: true }))).toEqual({ present: true, read: null });
     expect(value(checkFrameOptions({ present: false }))).toEqual({ present: false, read: null });
     expect(value(checkFrameOptions({ read: "yuv420p" }))).toEqual({ present: false, read: "yuv420p" });
-    expect(value(checkFrameOptions({ read: "yuv420p", present: false }))).toEqual({ present: false, read: "yuv420p" });
+    expect(value(checkFrameOptions({ read: "yuv420p", present: false }))).toEqual({
+      present: false,
+      read: "yuv420p",
+    });
   });
 
   it.each([
     [{ read: "rgb" }, 'read: "rgb" is not "yuv420p"'],
-    [{ read: "yuv420p", present: true }, "read and present: true cannot be combined (a read frame is not shown)"],
+    [
+      { read: "yuv420p", present: true },
+      "read and present: true cannot be combined (a read frame is not shown)",
+    ],
     [{ present: 1 }, "present: 1 is not true or false"],
     [{ speed: 1 }, "speed: unknown option (expected present, read)"],
     ["now", 'options: "now" is not an object'],
@@ -205,8 +271,17 @@ describe("URL parameters", () => {
   it("absent parameters are null; the defaults are the page's", () => {
     const u = readLiveUrl(new URLSearchParams(""));
     expect(u).toEqual({
-      mode: null, state: null, condition: null, idle: null, plot: null, stats: null, seed: null, rate: null,
-      depth: null, balance: null, model: null,
+      mode: null,
+      state: null,
+      condition: null,
+      idle: null,
+      plot: null,
+      stats: null,
+      seed: null,
+      rate: null,
+      depth: null,
+      balance: null,
+      model: null,
     });
   });
 
@@ -222,7 +297,9 @@ describe("URL parameters", () => {
     expect(message(url("state", "calm").state)).toBe(`state: "calm" is not one of ${STATES}`);
     expect(message(url("state", "").state)).toBe(`state: "" is not one of ${STATES}`);
     expect(value(url("condition", "control").condition as Checked<string>)).toBe("control");
-    expect(message(url("condition", "both").condition)).toBe('condition: "both" is not one of expressive, control');
+    expect(message(url("condition", "both").condition)).toBe(
+      'condition: "both" is not one of expressive, control',
+    );
   });
 
   it("idle, plot and stats are 1/true or 0/false", () => {
@@ -239,7 +316,14 @@ describe("URL parameters", () => {
   });
 
   it("seed: a number as Number() reads it, then the render mode's rule; the message quotes the text", () => {
-    for (const [text, n] of [["0", 0], ["7", 7], ["4294967295", SEED_MAX], ["1e3", 1000], [" 7 ", 7], ["0x10", 16]] as const) {
+    for (const [text, n] of [
+      ["0", 0],
+      ["7", 7],
+      ["4294967295", SEED_MAX],
+      ["1e3", 1000],
+      [" 7 ", 7],
+      ["0x10", 16],
+    ] as const) {
       expect(value(urlSeed(text))).toBe(n);
     }
     // an empty seed is Number("") = 0, the default (as before the options moved here)
@@ -278,18 +362,31 @@ describe("URL parameters", () => {
 
   it("the ranges are the runtime's, with its own messages (what the page shows)", () => {
     const b = new Breather(affect("panic"));
-    const refusal = (f: () => void) => { try { f(); return null; } catch (e) { return (e as Error).message; } };
-    expect(refusal(() => b.setRate(value(urlNumber("rate", "500")), IMMEDIATE))).toBe("rate: 500 is outside [1, 120] breaths/min");
+    const refusal = (f: () => void) => {
+      try {
+        f();
+        return null;
+      } catch (e) {
+        return (e as Error).message;
+      }
+    };
+    expect(refusal(() => b.setRate(value(urlNumber("rate", "500")), IMMEDIATE))).toBe(
+      "rate: 500 is outside [1, 120] breaths/min",
+    );
     const [lo, hi] = value(urlDepth("0.6,0.25"));
     expect(refusal(() => b.setDepth(lo, hi, IMMEDIATE))).toBe("depth: [0.6, 0.25] must rise (low < high)");
     const [a, c] = value(urlDepth("a,b"));
     expect(refusal(() => b.setDepth(a, c, IMMEDIATE))).toBe("depth[0]: NaN is not a finite number");
-    expect(refusal(() => b.setBalance(value(urlNumber("balance", "2"))))).toBe("balance: 2 is outside [0, 1]");
+    expect(refusal(() => b.setBalance(value(urlNumber("balance", "2"))))).toBe(
+      "balance: 2 is outside [0, 1]",
+    );
     expect(refusal(() => b.setRate(value(urlNumber("rate", "30")), IMMEDIATE))).toBeNull();
   });
 
   it("reads every parameter of one URL", () => {
-    const u = readLiveUrl(new URLSearchParams("?state=calm&rate=500&idle=maybe&model=/models/nowhere.glb&seed=3&stats=1"));
+    const u = readLiveUrl(
+      new URLSearchParams("?state=calm&rate=500&idle=maybe&model=/models/nowhere.glb&seed=3&stats=1"),
+    );
     expect(message(u.state)).toBe(`state: "calm" is not one of ${STATES}`);
     expect(value(u.rate as Checked<number>)).toBe(500);
     expect(message(u.idle)).toBe('idle: "maybe" is not 1 or 0');
@@ -315,20 +412,27 @@ describe("the live viewer and the render mode answer alike", () => {
     expect(url("condition", s).condition).toEqual(stage("condition", s));
   });
 
-  it.each([0, 1, 2 ** 31, SEED_MAX, SEED_MAX + 1, -1, 1.5, -0.5, 1e21, NaN, Infinity, -Infinity])("seed %d", (n) => {
-    const live = url("seed", String(n)).seed as Checked<number>;
-    const render = stage("seed", n);
-    expect(live.ok).toBe(render.ok);
-    if (live.ok && render.ok) expect(live.value).toBe(render.value);
-    else if (!live.ok && !render.ok) {
-      // the same words; each names the value as it was given (text in the URL, a number in stage())
-      expect(live.message).toBe(`seed: ${JSON.stringify(String(n))} is not an integer in [0, 4294967295]`);
-      expect(render.message.replace(/^seed: \S+ /, "")).toBe(live.message.replace(/^seed: "[^"]*" /, ""));
-    }
-  });
+  it.each([0, 1, 2 ** 31, SEED_MAX, SEED_MAX + 1, -1, 1.5, -0.5, 1e21, NaN, Infinity, -Infinity])(
+    "seed %d",
+    (n) => {
+      const live = url("seed", String(n)).seed as Checked<number>;
+      const render = stage("seed", n);
+      expect(live.ok).toBe(render.ok);
+      if (live.ok && render.ok) expect(live.value).toBe(render.value);
+      else if (!live.ok && !render.ok) {
+        // the same words; each names the value as it was given (text in the URL, a number in stage())
+        expect(live.message).toBe(`seed: ${JSON.stringify(String(n))} is not an integer in [0, 4294967295]`);
+        expect(render.message.replace(/^seed: \S+ /, "")).toBe(live.message.replace(/^seed: "[^"]*" /, ""));
+      }
+    },
+  );
 
   it("idle: 1/0 in the URL, true/false in stage(), the same two values", () => {
-    expect(value(url("idle", "1").idle as Checked<boolean>)).toBe(value(stage("idle", true) as Checked<unknown>));
-    expect(value(url("idle", "0").idle as Checked<boolean>)).toBe(value(stage("idle", false) as Checked<unknown>));
+    expect(value(url("idle", "1").idle as Checked<boolean>)).toBe(
+      value(stage("idle", true) as Checked<unknown>),
+    );
+    expect(value(url("idle", "0").idle as Checked<boolean>)).toBe(
+      value(stage("idle", false) as Checked<unknown>),
+    );
   });
 });

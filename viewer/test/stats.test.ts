@@ -44,11 +44,16 @@ describe("FrameStats", () => {
   it("measures the next frames, then runs the benchmark once", async () => {
     let benches = 0;
     const bench: Bench = { breathingEach: 0.0012, displayEach: 0.04 };
-    const s = new FrameStats(() => { benches++; return bench; });
+    const s = new FrameStats(() => {
+      benches++;
+      return bench;
+    });
     s.frame(parts(100), null, 0); // before the measurement: not in it
     const result = s.measure(3);
     let done = false;
-    void result.then(() => { done = true; });
+    void result.then(() => {
+      done = true;
+    });
     s.frame(parts(1), 16, 16);
     s.frame(parts(2), 17, 17);
     await Promise.resolve();
@@ -79,9 +84,18 @@ describe("FrameStats", () => {
 
 describe("timingText", () => {
   it("says the frame, fps, breathing (µs), face + idle (µs) and render (ms)", () => {
-    expect(timingText({ frames: 9, interval: 87.04, breathing: 0.00104, display: 0.0404, render: 0.654, overlay: 0.3 }))
-      .toBe("frame 87.0 ms (11 fps) · breathing 1.0 µs · face+idle 40 µs · render 0.65 ms");
-    expect(timingText({ frames: 0, interval: 0, breathing: 0, display: 0, render: 0, overlay: 0 }))
-      .toBe("frame 0.0 ms (1000000 fps) · breathing 0.0 µs · face+idle 0 µs · render 0.00 ms");
+    expect(
+      timingText({
+        frames: 9,
+        interval: 87.04,
+        breathing: 0.00104,
+        display: 0.0404,
+        render: 0.654,
+        overlay: 0.3,
+      }),
+    ).toBe("frame 87.0 ms (11 fps) · breathing 1.0 µs · face+idle 40 µs · render 0.65 ms");
+    expect(timingText({ frames: 0, interval: 0, breathing: 0, display: 0, render: 0, overlay: 0 })).toBe(
+      "frame 0.0 ms (1000000 fps) · breathing 0.0 µs · face+idle 0 µs · render 0.00 ms",
+    );
   });
 });
