@@ -9,19 +9,25 @@
 //                with irregularity, staggered so that boundaries fall on different frames)
 //   update+w     update, then weights(out) into one reused object (what a renderer does)
 //   frame        update + weights(out) + drainEvents() (every frame, as a game loop would)
-// Target: update ≥ 20 million updates/s on one core, i.e. 10,000 characters < 0.5 ms a frame.
+//   batch        one BreatherBatch of 10,000 (rates 10–30 breaths/min, random phases, seeds
+//                0…9,999): update(1/60) + weights(out) into one Float32Array of 20,000, for a
+//                linear (neutral), a sine and a spline (post-expiratory pause, irregularity 0.2)
+//                layer, as in bench_engine.py; and update(1/60) alone for the linear layer
+// Targets: update ≥ 20 million updates/s on one core, i.e. 10,000 characters < 0.5 ms a frame;
+// a batch's update + weights ≥ 50 million breather-updates/s (10,000 in < 0.2 ms a frame).
 // Prints a Markdown table.
 
 import os from "node:os";
 import { performance } from "node:perf_hooks";
 
-import { Breather, affect, affects, loadPattern } from "respira";
+import { Breather, BreatherBatch, affect, affects, loadPattern } from "respira";
 
 const N = 10_000;
 const FRAMES = 600; // 10 s of animation per round
 const ROUNDS = 9;
 const DT = 1 / 60;
 const TARGET = 20e6;
+const BATCH_TARGET = 50e6;
 
 function median(xs) {
   const s = [...xs].sort((a, b) => a - b);
@@ -119,14 +125,56 @@ function frameRound() {
   sink += s;
 }
 
+// ----- a batch ------------------------------------------------------------------------------
+let seed = 1; // a fixed generator (mulberry32), so that every run draws the same crowd
+function random() {
+  seed = (seed + 0x6d2b79f5) >>> 0;
+  let t = seed;
+  t = Math.imul(t ^ (t >>> 15), t | 1);
+  t ^= t + Math.imul(t ^ (t >>> 7), t | 61);
+  return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
+}
+const crowdRates = Float64Array.from({ length: N }, () => 10 + 20 * random());
+const crowdPhases = Float64Array.from({ length: N }, () => random());
+const crowdSeeds = Uint32Array.from({ length: N }, (_, i) => i);
+const batchPatterns = [
+  ["linear (neutral)", affect("neutral")],
+  ["sine", loadPattern({ layers: [{ cycle: { kind: "sine" } }] })],
+  ["spline, pause, irregularity 0.2", loadPattern({ name: "crowd", layers: [{ irregularity: 0.2, cycle: {
+    kind: "spline", post_expiratory_pause: 0.3, keyframes: [
+      { time: 0, volume: 0.05 }, { time: 0.35, volume: 0.3 }, { time: 0.45, volume: 0.28 },
+      { time: 0.8, volume: 0.1 }, { time: 1, volume: 0.05 },
+    ] } }] })],
+];
+const crowdWeights = new Float32Array(2 * N);
+function batchRound(batch) {
+  return () => {
+    for (let f = 0; f < FRAMES; f++) {
+      batch.update(DT);
+      batch.weights(crowdWeights);
+    }
+    sink += crowdWeights[2 * N - 1];
+  };
+}
+const batchRounds = batchPatterns.map(([, pattern]) => batchRound(new BreatherBatch(pattern, N, {
+  rates: crowdRates, phases: crowdPhases, seeds: crowdSeeds,
+})));
+const updateOnly = new BreatherBatch(batchPatterns[0][1], N, { rates: crowdRates, phases: crowdPhases, seeds: crowdSeeds });
+function batchUpdateRound() {
+  for (let f = 0; f < FRAMES; f++) updateOnly.update(DT);
+  sink += updateOnly.time;
+}
+
 const perRound = N * FRAMES;
 const names = [
   "baseline: bare triangle wave (Float64Array loop)",
   "Breather.update(1/60)",
   "update + weights(out)",
   "update + weights(out) + drainEvents()",
+  ...batchPatterns.map(([name]) => `BreatherBatch, ${name}: update + weights(Float32Array)`),
+  "BreatherBatch, linear (neutral): update alone",
 ];
-const results = timeAll([baselineRound, updateRound, weightsRound, frameRound]);
+const results = timeAll([baselineRound, updateRound, weightsRound, frameRound, ...batchRounds, batchUpdateRound]);
 const base = results[0][0];
 const cpu = os.cpus()[0]?.model ?? "unknown CPU";
 console.log(`Node ${process.version}, ${cpu}, load average ${os.loadavg()[0].toFixed(1)}, ` +
@@ -141,3 +189,10 @@ results.forEach(([best, med], i) => {
 const updateRate = perRound / results[1][0];
 console.log(`\nupdate: ${(updateRate / 1e6).toFixed(1)} M updates/s (best round), target ≥ ${TARGET / 1e6} M: ` +
   (updateRate >= TARGET ? "met" : "NOT met"));
+batchPatterns.forEach(([name], i) => {
+  const [best, med] = results[4 + i];
+  const rate = perRound / best;
+  console.log(`BreatherBatch, ${name}: update + weights ${(rate / 1e6).toFixed(1)} M breather-updates/s (best round), ` +
+    `${(perRound / med / 1e6).toFixed(1)} M (median), target ≥ ${BATCH_TARGET / 1e6} M: ` +
+    (rate >= BATCH_TARGET ? "met" : "NOT met") + (perRound / med >= BATCH_TARGET ? "" : " (not at the median)"));
+});

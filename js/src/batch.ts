@@ -15,9 +15,14 @@
  *
  * Memory: 56 bytes per breather (rate, depth, the run's start, period, end and anchor, each a
  * `Float64Array`), plus 16 when the layer is irregular (amplitude factor, noise hash, run
- * count), 4 for cycles of more than three knots (the cached knot interval), 8 for per-breather
- * balances, 8–16 once `at_cycle_end` changes have been given and 32 once immediate depth
- * changes have glided (kept for the next glide, unlike Python, which drops them).
+ * count), 4 for keyframe cycles of more than 8 inner knots (the cached knot interval), 8 for
+ * per-breather balances, 8–16 once `at_cycle_end` changes have been given, and 48 once
+ * immediate depth changes have glided (the glides, and the depths they give now; kept for the
+ * next glide, where Python drops them).
+ *
+ * Arithmetic: the same formulas as Python's batch, but for the kernel's speed-ups (products by
+ * the reciprocals of the knot intervals and of τa, a polynomial cosine): they differ from it by
+ * rounding only (about 1e-16).
  *
  * @module
  */
@@ -321,6 +326,29 @@ function checkOut(what: string, out: Floats, need: number, per: string): void {
   }
 }
 
+/**
+ * cos(π·a) for a ∈ [0, 1], as −sin(x) with x = π(a − ½) ∈ [−π/2, π/2] by its Taylor series to
+ * x²¹ (the first term left out is below 3e-16), evaluated by Estrin's scheme: within 5e-16 of
+ * `Math.cos(Math.PI * a)` (tested), and about three times as fast in a loop (`Math.cos` reduces
+ * its argument for any angle; this needs none). Sine cycles are the only users.
+ * @internal
+ */
+export function cosPi(a: number): number {
+  const x = Math.PI * (a - 0.5);
+  const z = x * x;
+  const z2 = z * z;
+  const z4 = z2 * z2;
+  const z8 = z4 * z4;
+  // Estrin's scheme: the pairs are independent, so the chain of dependent operations is short
+  const p0 = -1 + z * (1 / 6);
+  const p1 = -1 / 120 + z * (1 / 5040);
+  const p2 = -1 / 362880 + z * (1 / 39916800);
+  const p3 = -1 / 6227020800 + z * (1 / 1307674368000);
+  const p4 = -1 / 355687428096000 + z * (1 / 121645100408832000);
+  const p5 = -1 / 51090942171709440000;
+  return (p0 + z2 * p1 + z4 * (p2 + z2 * p3) + z8 * (p4 + z2 * p5)) * x;
+}
+
 const PIECEWISE = 0; // linear, keyframe: straight between knots
 const SINE = 1;
 const SPLINE = 2;
@@ -349,19 +377,8 @@ export class BreatherBatch {
   /** Its one layer. */
   readonly layer: Layer;
   private _time: number;
-  // the cycle, compiled to arrays: knot interval k is [taus[k], taus[k+1]]
-  private readonly _code: number;
-  private readonly _taus: Float64Array;
-  private readonly _inner: number; // inner knots (knots − 2)
-  private readonly _last: number; // the last interval's index
-  private readonly _y0: Float64Array;
-  private readonly _dy: Float64Array;
-  private readonly _h: Float64Array;
-  private readonly _c1: Float64Array; // the PCHIP cubic of each interval: y0 + c1·a + c2·a² + c3·a³
-  private readonly _c2: Float64Array;
-  private readonly _c3: Float64Array;
+  private readonly _shape: Shape; // the cycle, compiled to arrays
   private readonly _peak: number;
-  private readonly _anchorTau: number;
   private readonly _s0: number;
   private readonly _pauseIn: number;
   private readonly _pauseEx: number;
@@ -390,6 +407,8 @@ export class BreatherBatch {
   private _glideHi: Float64Array | null;
   private _glideT0: Float64Array | null;
   private _glideDur: Float64Array | null;
+  private _nowLo: Float64Array | null; // the depth now while depths glide
+  private _nowHi: Float64Array | null;
   private _gliding: boolean;
   private _glideUntil: number; // every glide has ended at this time
   // the depth found by _depthAt
@@ -433,42 +452,8 @@ export class BreatherBatch {
     this._time = 0.0;
     this.pattern = pattern;
     this.layer = layer;
-    // the cycle
-    this._code = cycle.kind === "spline" ? SPLINE : cycle.kind === "sine" ? SINE : PIECEWISE;
-    const taus = Float64Array.from(cycle.taus);
-    const knots = taus.length;
-    this._taus = taus;
-    this._inner = knots - 2;
-    this._last = knots - 2;
-    const y0 = new Float64Array(knots - 1);
-    const dy = new Float64Array(knots - 1);
-    const h = new Float64Array(knots - 1);
-    const c1 = new Float64Array(knots - 1);
-    const c2 = new Float64Array(knots - 1);
-    const c3 = new Float64Array(knots - 1);
-    const slopes = cycle.slopes;
-    for (let k = 0; k < knots - 1; k++) {
-      y0[k] = cycle.shape[k];
-      dy[k] = cycle.shape[k + 1] - cycle.shape[k];
-      h[k] = taus[k + 1] - taus[k];
-      if (slopes.length) { // the Hermite cubic of the interval as y0 + c1·a + c2·a² + c3·a³
-        const a = cycle.shape[k];
-        const b = cycle.shape[k + 1];
-        const hd0 = h[k] * slopes[k];
-        const hd1 = h[k] * slopes[k + 1];
-        c1[k] = hd0;
-        c2[k] = -3.0 * a - 2.0 * hd0 + 3.0 * b - hd1;
-        c3[k] = 2.0 * a + hd0 - 2.0 * b + hd1;
-      }
-    }
-    this._y0 = y0;
-    this._dy = dy;
-    this._h = h;
-    this._c1 = c1;
-    this._c2 = c2;
-    this._c3 = c3;
+    this._shape = compile(cycle);
     this._peak = cycle.peak;
-    this._anchorTau = Math.max(cycle.taus[1], cycle.peak); // MODEL §3: τa = max(τ1, τp)
     this._s0 = cycle.shape[0];
     this._pauseIn = cycle.postInspiratoryPause;
     this._pauseEx = cycle.postExpiratoryPause;
@@ -507,9 +492,10 @@ export class BreatherBatch {
     this._period = period;
     this._end = end;
     this._anchor = new Float64Array(n); // the first run has no anchor
-    this._seg = this._inner > 1 ? new Int32Array(n) : null;
+    this._seg = this._shape.inner > FEW_KNOTS ? new Int32Array(n) : null;
     this._pendingRate = this._pendingLo = this._pendingHi = null;
     this._glideLo = this._glideHi = this._glideT0 = this._glideDur = null;
+    this._nowLo = this._nowHi = null;
     this._gliding = false;
     this._glideUntil = -Infinity;
     this._dlo = this._dhi = 0.0;
@@ -548,7 +534,7 @@ export class BreatherBatch {
   volume<T extends Floats = Float64Array>(out?: T): T {
     const o = (out ?? new Float64Array(this.n)) as T;
     checkOut("volume", o, this.n, "1 per breather");
-    this._evaluate(o, false);
+    this._evaluate(o, 1);
     return o;
   }
 
@@ -575,7 +561,7 @@ export class BreatherBatch {
   weights<T extends Floats = Float64Array>(out?: T): T {
     const o = (out ?? new Float64Array(2 * this.n)) as T;
     checkOut("weights", o, 2 * this.n, "2 per breather");
-    this._evaluate(o, true);
+    this._evaluate(o, 2);
     return o;
   }
 
@@ -812,129 +798,206 @@ export class BreatherBatch {
     this._dhi = hi;
   }
 
-  /** `Run.volume` of breather `i` at time `t` (the scalar twin of `_evaluate`). */
+  /** `Run.volume` of breather `i` at time `t` (the scalar twin of {@link evaluate}). */
   private _volumeAt(i: number, t: number): number {
+    const { code, table, last, peak, invAnchorTau } = this._shape;
     const T = this._period[i];
     let x = t - this._start[i];
     const p1 = this._pauseIn;
     if (p1 !== 0.0) { // the time spent in the post-inspiratory pause does not advance τ
-      let paused = x - T * this._peak;
+      let paused = x - T * peak;
       paused = paused < 0.0 ? 0.0 : paused > p1 ? p1 : paused;
       x -= paused;
     }
     let tau = x / T;
     tau = tau < 0.0 ? 0.0 : tau > 1.0 ? 1.0 : tau;
-    const taus = this._taus;
-    let k = 0;
-    if (this._inner === 1) k = tau >= taus[1] ? 1 : 0;
-    else if (this._inner > 1) {
-      let lo = 0; // bisect_right − 1, clamped
-      let hi = taus.length;
-      while (lo < hi) {
-        const mid = (lo + hi) >>> 1;
-        if (tau < taus[mid]) hi = mid;
-        else lo = mid + 1;
-      }
-      k = lo - 1 > this._last ? this._last : lo - 1;
+    let found = 0; // #{interval starts ≤ τ}: bisect_right − 1 is the interval, clamped to the last
+    let hi = last + 1;
+    while (found < hi) {
+      const mid = (found + hi) >>> 1;
+      if (tau < table[ROW * mid]) hi = mid;
+      else found = mid + 1;
     }
-    const a = (tau - taus[k]) / this._h[k];
+    const k = found > 0 ? found - 1 : 0;
+    const row = ROW * k;
+    const a = (tau - table[row]) * table[row + INV_H];
     let s: number;
-    if (this._code === SPLINE) s = ((this._c3[k] * a + this._c2[k]) * a + this._c1[k]) * a + this._y0[k];
-    else if (this._code === SINE) s = this._dy[k] * (0.5 - 0.5 * Math.cos(Math.PI * a)) + this._y0[k];
-    else s = this._dy[k] * a + this._y0[k];
+    if (code === PIECEWISE) s = table[row + DY] * a + table[row + Y0];
+    else if (code === SINE) s = table[row + DY] * (0.5 - 0.5 * cosPi(a)) + table[row + Y0];
+    else s = ((table[row + C3] * a + table[row + C2]) * a + table[row + C1]) * a + table[row + Y0];
     this._depthAt(i, t);
     let span = this._dhi - this._dlo;
     if (this._amp !== null) span *= this._amp[i];
     let v = span * s + this._dlo;
-    const w = 1.0 - tau / this._anchorTau; // the anchor, decaying over the inspiration
-    if (w > 0.0) v += this._anchor[i] * w;
+    const w = 1.0 - tau * invAnchorTau; // the anchor, decaying over the inspiration
+    v += this._anchor[i] * ((w + Math.abs(w)) * 0.5);
     return v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v;
   }
 
   /**
-   * Every breather's volume now into `out[i]`, or (`weights`) its weights into `out[2i]`,
-   * `out[2i + 1]`: one pass over the arrays, the cycle kind and the options tested once.
+   * Every breather's volume now into `out[i]` (`stride` 1), or its weights into `out[2i]`,
+   * `out[2i + 1]` (`stride` 2). While depths glide, their values now are found first (one pass
+   * over the glides), so that the kernel reads one depth per breather either way.
    */
-  private _evaluate(out: Floats, weights: boolean): void {
+  private _evaluate(out: Floats, stride: 1 | 2): void {
     const t = this._time;
-    const n = this.n;
-    const start = this._start;
-    const period = this._period;
-    const lo = this._lo;
-    const hi = this._hi;
-    const anchor = this._anchor;
-    const amp = this._amp;
-    const p1 = this._pauseIn;
-    const peak = this._peak;
-    const anchorTau = this._anchorTau;
-    const taus = this._taus;
-    const y0 = this._y0;
-    const dy = this._dy;
-    const h = this._h;
-    const c1 = this._c1;
-    const c2 = this._c2;
-    const c3 = this._c3;
-    const code = this._code;
-    const inner = this._inner;
-    const last = this._last;
-    const seg = this._seg;
-    const knot = inner >= 1 ? taus[1] : 2.0;
-    const gliding = this._gliding && t < this._glideUntil;
-    const balances = this._balances;
-    const b = this._balance;
-    let chest = Math.min(1.0, 2.0 * b);
-    let belly = Math.min(1.0, 2.0 * (1.0 - b));
-    for (let i = 0; i < n; i++) {
-      // τ: inspiration and expiration are one straight map; a pause does not advance it
-      const T = period[i];
-      let x = t - start[i];
-      if (p1 !== 0.0) {
-        let paused = x - T * peak;
-        paused = paused < 0.0 ? 0.0 : paused > p1 ? p1 : paused;
-        x -= paused;
-      }
-      let tau = x / T;
-      tau = tau < 0.0 ? 0.0 : tau > 1.0 ? 1.0 : tau;
-      // the knot interval k: #{inner knots ≤ τ}
-      let k: number;
-      if (seg === null) {
-        k = tau >= knot ? 1 : 0;
-      } else { // from the one found last time (τ mostly moves forward within a run)
-        k = seg[i];
-        while (k < last && tau >= taus[k + 1]) k++;
-        while (k > 0 && tau < taus[k]) k--;
-        seg[i] = k;
-      }
-      const a = (tau - taus[k]) / h[k];
-      let s: number;
-      if (code === PIECEWISE) s = dy[k] * a + y0[k];
-      else if (code === SINE) s = dy[k] * (0.5 - 0.5 * Math.cos(Math.PI * a)) + y0[k];
-      else s = ((c3[k] * a + c2[k]) * a + c1[k]) * a + y0[k];
-      // the depth in force, the amplitude, the anchor
-      let l = lo[i];
-      let u = hi[i];
-      if (gliding) {
+    let lo = this._lo;
+    let hi = this._hi;
+    if (this._gliding && t < this._glideUntil) {
+      const nowLo = this._nowLo ?? (this._nowLo = new Float64Array(this.n));
+      const nowHi = this._nowHi ?? (this._nowHi = new Float64Array(this.n));
+      for (let i = 0; i < this.n; i++) {
         this._depthAt(i, t);
-        l = this._dlo;
-        u = this._dhi;
+        nowLo[i] = this._dlo;
+        nowHi[i] = this._dhi;
       }
-      let span = u - l;
-      if (amp !== null) span *= amp[i];
-      let v = span * s + l;
-      const w = 1.0 - tau / anchorTau;
-      if (w > 0.0) v += anchor[i] * w;
-      v = v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v;
-      if (!weights) {
-        out[i] = v;
-        continue;
-      }
-      if (balances !== null) {
-        const bi = balances[i];
-        chest = Math.min(1.0, 2.0 * bi);
-        belly = Math.min(1.0, 2.0 * (1.0 - bi));
-      }
-      out[2 * i] = v * chest;
-      out[2 * i + 1] = v * belly;
+      lo = nowLo;
+      hi = nowHi;
+    }
+    const b = this._balance;
+    evaluate(out, stride, t, this.n, this._start, this._period, lo, hi, this._anchor, this._amp, this._seg,
+      this._shape, stride === 1 ? null : this._balances,
+      stride === 1 ? 1.0 : Math.min(1.0, 2.0 * b), stride === 1 ? 1.0 : Math.min(1.0, 2.0 * (1.0 - b)));
+  }
+}
+
+/** Fields of an interval's row in {@link Shape.table}. */
+const TAU = 0; // τ_k, where the interval starts
+const NEXT = 1; // τ_k+1, where it ends
+const INV_H = 2; // 1 / (τ_k+1 − τ_k)
+const Y0 = 3; // s_k
+const DY = 4; // s_k+1 − s_k
+const C1 = 5; // spline: the Hermite cubic of the interval as s_k + c1·a + c2·a² + c3·a³
+const C2 = 6;
+const C3 = 7;
+const ROW = 8;
+/** Up to this many inner knots the interval is found by counting comparisons, beyond from a cached index. */
+const FEW_KNOTS = 8;
+
+/** A cycle compiled for {@link evaluate}. */
+interface Shape {
+  readonly code: number;
+  /** One row of {@link ROW} numbers per knot interval (one array: one check per element, not eight). */
+  readonly table: Float64Array;
+  readonly inner: number; // inner knots (knots − 2)
+  readonly last: number; // the last interval's index
+  readonly peak: number;
+  readonly invAnchorTau: number; // 1 / τa
+  readonly pauseIn: number;
+}
+
+function compile(cycle: Layer["cycle"]): Shape {
+  const taus = cycle.taus;
+  const shape = cycle.shape;
+  const slopes = cycle.slopes;
+  const intervals = taus.length - 1;
+  const table = new Float64Array(ROW * intervals);
+  for (let k = 0; k < intervals; k++) {
+    const row = ROW * k;
+    const h = taus[k + 1] - taus[k];
+    table[row + TAU] = taus[k];
+    table[row + NEXT] = taus[k + 1];
+    table[row + INV_H] = 1.0 / h;
+    table[row + Y0] = shape[k];
+    table[row + DY] = shape[k + 1] - shape[k];
+    if (slopes.length) { // PCHIP: the Hermite basis of MODEL §2 gathered by powers of a
+      const y0 = shape[k];
+      const y1 = shape[k + 1];
+      const hd0 = h * slopes[k];
+      const hd1 = h * slopes[k + 1];
+      table[row + C1] = hd0;
+      table[row + C2] = -3.0 * y0 - 2.0 * hd0 + 3.0 * y1 - hd1;
+      table[row + C3] = 2.0 * y0 + hd0 - 2.0 * y1 + hd1;
+    }
+  }
+  return Object.freeze({
+    code: cycle.kind === "spline" ? SPLINE : cycle.kind === "sine" ? SINE : PIECEWISE,
+    table, inner: taus.length - 2, last: intervals - 1, peak: cycle.peak,
+    invAnchorTau: 1.0 / Math.max(taus[1], cycle.peak), // MODEL §3: τa = max(τ1, τp)
+    pauseIn: cycle.postInspiratoryPause,
+  });
+}
+
+/**
+ * The kernel: `Run.volume` of breathers 0…n−1 at time t into `out[i]` (stride 1), or times
+ * `chest` and `belly` into `out[2i]`, `out[2i + 1]` (stride 2; per breather from `balances`
+ * when given).
+ *
+ * Written for V8's optimiser (each point measured with bench/bench_js.mjs): typed arrays only
+ * (the cycle's in one table), no calls but `Math.abs` and the inlined {@link cosPi}, one
+ * division (x / T; the others are products by reciprocals), and no branch whose outcome varies
+ * from breather to breather (the phases are random, so it would be mispredicted half the time):
+ * the interval is a count of comparisons turned into numbers, and the anchor's max(0, w) is
+ * (w + |w|)/2, which is exact. The branches left test loop-invariant values (kind, pause,
+ * irregularity, layout) or nearly constant ones (the clamps, the cached interval).
+ */
+function evaluate(out: Floats, stride: 1 | 2, t: number, n: number, start: Float64Array, period: Float64Array,
+  lo: Float64Array, hi: Float64Array, anchor: Float64Array, amp: Float64Array | null, seg: Int32Array | null,
+  shape: Shape, balances: Float64Array | null, chest: number, belly: number): void {
+  const { code, table, inner, last, peak, invAnchorTau } = shape;
+  const p1 = shape.pauseIn;
+  const knot = inner >= 1 ? table[ROW] : 2.0; // the first inner knot
+  // numbers used from here on are unboxed once, before the loop (V8 would otherwise redo it
+  // for every breather: module constants are context slots, parameters are tagged)
+  const row1 = ROW;
+  const next = NEXT;
+  const invH = INV_H;
+  const y0 = Y0;
+  const dy = DY;
+  const c1 = C1;
+  const c2 = C2;
+  const c3 = C3;
+  const now = +t;
+  const pause = +p1;
+  const ch = +chest;
+  const be = +belly;
+  if (now !== now || pause !== pause || ch !== ch || be !== be) return; // (never: NaN)
+  for (let i = 0; i < n; i++) {
+    // τ: inspiration and expiration are one straight map; the post-inspiratory pause does not advance it
+    const T = period[i];
+    let x = now - start[i];
+    if (pause !== 0.0) {
+      let paused = x - T * peak;
+      paused = paused < 0.0 ? 0.0 : paused > pause ? pause : paused;
+      x -= paused;
+    }
+    let tau = x / T;
+    tau = tau < 0.0 ? 0.0 : tau > 1.0 ? 1.0 : tau;
+    // the interval k = #{inner knots ≤ τ}: bisect_right − 1, clamped
+    let k = 0;
+    if (inner === 1) {
+      k = +(tau >= knot);
+    } else if (seg === null) {
+      for (let j = 1; j <= inner; j++) k += +(tau >= table[row1 * j]);
+    } else { // from the one found last time (τ moves forward within a run; a new run starts at 0)
+      k = seg[i];
+      while (k < last && tau >= table[row1 * k + next]) k++;
+      while (k > 0 && tau < table[row1 * k]) k--;
+      seg[i] = k;
+    }
+    const row = row1 * k;
+    const a = (tau - table[row]) * table[row + invH];
+    let s: number;
+    if (code === PIECEWISE) s = table[row + dy] * a + table[row + y0];
+    else if (code === SINE) s = table[row + dy] * (0.5 - 0.5 * cosPi(a)) + table[row + y0];
+    else s = ((table[row + c3] * a + table[row + c2]) * a + table[row + c1]) * a + table[row + y0];
+    // the depth, the amplitude, the anchor decaying over the inspiration: anchor · max(0, 1 − τ/τa)
+    const l = lo[i];
+    let span = hi[i] - l;
+    if (amp !== null) span *= amp[i];
+    let v = span * s + l;
+    const w = 1.0 - tau * invAnchorTau;
+    v += anchor[i] * ((w + Math.abs(w)) * 0.5);
+    v = v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v;
+    if (stride === 1) {
+      out[i] = v;
+    } else if (balances === null) {
+      out[2 * i] = v * ch;
+      out[2 * i + 1] = v * be;
+    } else {
+      const b = balances[i];
+      out[2 * i] = v * Math.min(1.0, 2.0 * b);
+      out[2 * i + 1] = v * Math.min(1.0, 2.0 * (1.0 - b));
     }
   }
 }

@@ -12,7 +12,7 @@ import { fileURLToPath } from "node:url";
 import fc from "fast-check";
 import { describe, expect, it } from "vitest";
 
-import { noiseOf } from "../src/batch.js";
+import { cosPi, noiseOf } from "../src/batch.js";
 import {
   AT_CYCLE_END, BATCH_KINDS, Breather, BreatherBatch, CommandError, Cycle, IMMEDIATE, INFINITE, Layer,
   Pattern, PatternError, TARGETS, affect, gestures, loadPattern, noise, type Transition,
@@ -289,7 +289,7 @@ describe("a batch equals as many Breathers", () => {
   }
 
   for (const kind of ["keyframe", "spline"]) {
-    for (const knots of [2, 3, 4, 66, 90]) { // every interval seek: none, one compare, the cached walk
+    for (const knots of [2, 3, 4, 10, 11, 66, 90]) { // every interval seek: none, one compare, counting (≤ 8 inner knots), the cached walk
       it(`${kind} of ${knots} knots`, () => {
         const r = rng(knots);
         const inner = new Set<number>();
@@ -565,6 +565,40 @@ describe("BreatherBatch on its own", () => {
       const run = Math.floor(r(0, 2 ** 32));
       const hash = mix32(mix32(seed ^ 0x9e3779b9) ^ 0);
       for (const c of [0, 1]) expect(noiseOf(hash, run, c)).toBe(noise(seed, 0, run, c));
+    }
+  });
+
+  it("its cosine is Math.cos within 5e-16", () => {
+    let worst = 0;
+    for (let i = 0; i <= 200_000; i++) {
+      const a = i / 200_000;
+      worst = Math.max(worst, Math.abs(cosPi(a) - Math.cos(Math.PI * a)));
+    }
+    expect(worst).toBeLessThanOrEqual(5e-16);
+    expect(cosPi(0)).toBe(1);
+    expect(cosPi(1)).toBe(-1);
+  });
+
+  it("per-breather balances and glides, in both buffers, equal the Breathers'", () => {
+    const pattern = patternOf(cycleOf("spline", 0.2, 0.1), { irregularity: 0.25 });
+    const n = 6;
+    const rates = linspace(9, 70, n);
+    const depths = range(n).map((i): Pair => [0.02 * i, 0.3 + 0.05 * i]);
+    const seeds = range(n).map((i) => 1000 + i);
+    const phases = linspace(0, 0.8, n);
+    const balances = linspace(0, 1, n);
+    const batch = new BreatherBatch(pattern, n, { rates, depths, seeds, phases, balance: balances });
+    const breathers = range(n).map((i) => twinOf(pattern, rates[i], depths[i], seeds[i], phases[i], balances[i]));
+    const w32 = new Float32Array(2 * n);
+    for (let f = 0; f < 600; f++) {
+      if (f % 100 === 10) {
+        commandBoth(batch, breathers, { kind: "depth", sel: [0, 2, 5], lows: [0.1, 0.2, 0.0], highs: [0.5, 0.7, 0.9],
+          transition: IMMEDIATE, ramp: 1.5 + f / 300 });
+      }
+      stepBoth(batch, breathers, 1 / 60);
+      assertSame(batch, breathers);
+      batch.weights(w32);
+      expect(differences("weights into a Float32Array", w32, weightsOf(breathers), 1e-7)).toEqual([]);
     }
   });
 
