@@ -40,6 +40,10 @@ export {
   DEFAULT_RATE, INFINITE, Layer, Pattern, loadLayer, loadPattern, type Gestures, type LayerOptions,
   type PatternOptions,
 } from "./pattern.js";
+export {
+  COMMANDS, Player, perform, play, type CommandName, type EventRecord, type Input, type Played, type PlayerOptions,
+  type Sample, type Script, type Step,
+} from "./script.js";
 export { checkLayer, checkPattern } from "./validate.js";
 
 /** The package version (the Python package's too). */
