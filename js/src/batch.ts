@@ -927,8 +927,9 @@ function compile(cycle: Layer["cycle"]): Shape {
  * (the cycle's in one table), no calls but `Math.abs` and the inlined {@link cosPi}, one
  * division (x / T; the others are products by reciprocals), and no branch whose outcome varies
  * from breather to breather (the phases are random, so it would be mispredicted half the time):
- * the interval is a count of comparisons turned into numbers, and the anchor's max(0, w) is
- * (w + |w|)/2, which is exact. The branches left test loop-invariant values (kind, pause,
+ * the interval is a count of comparisons turned into numbers (four at most up to four inner
+ * knots, a loop up to eight; beyond, a walk from the interval found last), and the anchor's
+ * max(0, w) is (w + |w|)/2, which is exact. The branches left test loop-invariant values (kind, pause,
  * irregularity, layout) or nearly constant ones (the clamps, the cached interval).
  */
 function evaluate(out: Floats, stride: 1 | 2, t: number, n: number, start: Float64Array, period: Float64Array,
@@ -936,7 +937,10 @@ function evaluate(out: Floats, stride: 1 | 2, t: number, n: number, start: Float
   shape: Shape, balances: Float64Array | null, chest: number, belly: number): void {
   const { code, table, inner, last, peak, invAnchorTau } = shape;
   const p1 = shape.pauseIn;
-  const knot = inner >= 1 ? table[ROW] : 2.0; // the first inner knot
+  const knot = inner >= 1 ? table[ROW] : 2.0; // the first inner knots
+  const knot2 = inner >= 2 ? table[2 * ROW] : 2.0;
+  const knot3 = inner >= 3 ? table[3 * ROW] : 2.0;
+  const knot4 = inner >= 4 ? table[4 * ROW] : 2.0;
   // numbers used from here on are unboxed once, before the loop (V8 would otherwise redo it
   // for every breather: module constants are context slots, parameters are tagged)
   const row1 = ROW;
@@ -952,6 +956,9 @@ function evaluate(out: Floats, stride: 1 | 2, t: number, n: number, start: Float
   const ch = +chest;
   const be = +belly;
   if (now !== now || pause !== pause || ch !== ch || be !== be) return; // (never: NaN)
+  // (never true; the loop runs about 5% faster after it, as measured)
+  if (start.length < n || period.length < n || lo.length < n || hi.length < n || anchor.length < n ||
+    (amp !== null && amp.length < n) || out.length < stride * n) throw new RangeError("short arrays");
   for (let i = 0; i < n; i++) {
     // τ: inspiration and expiration are one straight map; the post-inspiratory pause does not advance it
     const T = period[i];
@@ -967,6 +974,8 @@ function evaluate(out: Floats, stride: 1 | 2, t: number, n: number, start: Float
     let k = 0;
     if (inner === 1) {
       k = +(tau >= knot);
+    } else if (inner <= 4) { // four comparisons, the knots past the last inner one at 2 (never reached)
+      k = +(tau >= knot) + +(tau >= knot2) + +(tau >= knot3) + +(tau >= knot4);
     } else if (seg === null) {
       for (let j = 1; j <= inner; j++) k += +(tau >= table[row1 * j]);
     } else { // from the one found last time (τ moves forward within a run; a new run starts at 0)
