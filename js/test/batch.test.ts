@@ -681,6 +681,7 @@ describe("bad input", () => {
     [{ rates: [1, null, 2] }, "rates: an array of object is not a number or an array of 3 numbers"],
     [{ rates: [] }, "rates: an array of shape (0,) is not a number or an array of shape (3,)"],
     [{ rates: [true, false, true] }, "rates: an array of bool is not a number or an array of 3 numbers"],
+    [{ rates: [[15], [20, 25], 30] }, "rates: an array of object is not a number or an array of 3 numbers"], // ragged: numpy's own ValueError
     [{ depths: [0.3, 0.2] }, "depths: [0.3, 0.2] must rise (low < high)"],
     [{ depths: [[0.1, 0.2], [0.2, 0.2], [0.1, 0.3]] }, "depths[1]: [0.2, 0.2] must rise (low < high)"],
     [{ depths: [[0.1, 0.2], [0.2, 1.2], [0.1, 0.3]] }, "depths[1][1]: 1.2 is outside [0, 1]"],
@@ -778,6 +779,8 @@ describe("bad input", () => {
     ["where [[0, 1]]", (b) => b.setRate(20, undefined, { where: [[0, 1]] as unknown as number[] }),
       "where: expected a boolean mask of shape (4,) or an array of indices"],
     ["where -1", (b) => b.setRate(20, undefined, { where: -1 }), "where[0]: -1 is outside [0, 3]"],
+    ["where Float64Array", (b) => b.setRate(20, undefined, { where: Float64Array.of(0, 1) }),
+      "where: expected a boolean mask of shape (4,) or an array of indices"],
     ["setDepth(0.3, 0.2, immediate)", (b) => b.setDepth(0.3, 0.2, IMMEDIATE), "depth: [0.3, 0.2] must rise (low < high)"],
     ["setDepth([0.1, 0.3, 0.1, 0.1], 0.25)", (b) => b.setDepth([0.1, 0.3, 0.1, 0.1], 0.25), "depth[1]: [0.3, 0.25] must rise (low < high)"],
     ["setDepth(-0.1, 0.2)", (b) => b.setDepth(-0.1, 0.2), "low: -0.1 is outside [0, 1]"],
@@ -817,6 +820,12 @@ describe("bad input", () => {
       expect([...batch.rates]).toEqual([...twin.rates]);
     });
   }
+
+  it("whole JavaScript numbers are integers (seeds [0, 1.0, 2], where [1.0])", () => {
+    const batch = new BreatherBatch(LINEAR, 3, { seeds: [0, 1.0, 2] });
+    batch.setRate(30, IMMEDIATE, { where: [1.0] });
+    expect([...batch.rates]).toEqual([15, 30, 15]);
+  });
 
   it("the caller's arrays are not kept", () => {
     const rates = [20.0, 20.0, 20.0];

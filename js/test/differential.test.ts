@@ -1,6 +1,6 @@
 /**
  * The differential test: random scenarios generated with the Python engine
- * (python/tests/differential/make_scenarios.py) replayed here; volumes, weights and event logs
+ * (tools/differential/make_scenarios.py) replayed here; volumes, weights and event logs
  * must agree within the file's tolerance (1e-9), error messages and validation problems exactly.
  *
  * The file is read from $RESPIRA_SCENARIOS, default ../out/differential/scenarios.json (from the
@@ -36,7 +36,7 @@ const doc: Scenarios | null = existsSync(FILE)
   : null;
 
 describe("differential scenarios file", () => {
-  it(`exists (${FILE}; make it with python python/tests/differential/make_scenarios.py)`, () => {
+  it(`exists (${FILE}; make it with python tools/differential/make_scenarios.py)`, () => {
     expect(doc, `missing ${FILE}`).not.toBeNull();
   });
   it(`holds at least ${MIN_CASES} scenarios and validation cases`, () => {
