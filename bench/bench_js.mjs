@@ -80,11 +80,29 @@ function baselineRound() {
 }
 
 // ----- breathers ------------------------------------------------------------------------------
-const patterns = [affect("neutral"), ...[...affects().keys()].map((name) => affect(name)),
+const patterns = [
+  affect("neutral"),
+  ...[...affects().keys()].map((name) => affect(name)),
   loadPattern({ name: "irregular", layers: [{ cycle: { kind: "sine" }, rate: 14, irregularity: 0.3 }] }),
-  loadPattern({ name: "spline", layers: [{ cycle: { kind: "spline", keyframes: [
-    { time: 0, volume: 0.05 }, { time: 0.35, volume: 0.3 }, { time: 0.5, volume: 0.28 }, { time: 1, volume: 0.05 },
-  ] }, rate: 16, irregularity: 0.1 }] })];
+  loadPattern({
+    name: "spline",
+    layers: [
+      {
+        cycle: {
+          kind: "spline",
+          keyframes: [
+            { time: 0, volume: 0.05 },
+            { time: 0.35, volume: 0.3 },
+            { time: 0.5, volume: 0.28 },
+            { time: 1, volume: 0.05 },
+          ],
+        },
+        rate: 16,
+        irregularity: 0.1,
+      },
+    ],
+  }),
+];
 
 const breathers = [];
 for (let i = 0; i < N; i++) {
@@ -140,11 +158,28 @@ const crowdSeeds = Uint32Array.from({ length: N }, (_, i) => i);
 const batchPatterns = [
   ["linear (neutral)", affect("neutral")],
   ["sine", loadPattern({ layers: [{ cycle: { kind: "sine" } }] })],
-  ["spline, pause, irregularity 0.2", loadPattern({ name: "crowd", layers: [{ irregularity: 0.2, cycle: {
-    kind: "spline", post_expiratory_pause: 0.3, keyframes: [
-      { time: 0, volume: 0.05 }, { time: 0.35, volume: 0.3 }, { time: 0.45, volume: 0.28 },
-      { time: 0.8, volume: 0.1 }, { time: 1, volume: 0.05 },
-    ] } }] })],
+  [
+    "spline, pause, irregularity 0.2",
+    loadPattern({
+      name: "crowd",
+      layers: [
+        {
+          irregularity: 0.2,
+          cycle: {
+            kind: "spline",
+            post_expiratory_pause: 0.3,
+            keyframes: [
+              { time: 0, volume: 0.05 },
+              { time: 0.35, volume: 0.3 },
+              { time: 0.45, volume: 0.28 },
+              { time: 0.8, volume: 0.1 },
+              { time: 1, volume: 0.05 },
+            ],
+          },
+        },
+      ],
+    }),
+  ],
 ];
 const crowdWeights = new Float32Array(2 * N);
 function batchRound(batch) {
@@ -156,10 +191,20 @@ function batchRound(batch) {
     sink += crowdWeights[2 * N - 1];
   };
 }
-const batchRounds = batchPatterns.map(([, pattern]) => batchRound(new BreatherBatch(pattern, N, {
-  rates: crowdRates, phases: crowdPhases, seeds: crowdSeeds,
-})));
-const updateOnly = new BreatherBatch(batchPatterns[0][1], N, { rates: crowdRates, phases: crowdPhases, seeds: crowdSeeds });
+const batchRounds = batchPatterns.map(([, pattern]) =>
+  batchRound(
+    new BreatherBatch(pattern, N, {
+      rates: crowdRates,
+      phases: crowdPhases,
+      seeds: crowdSeeds,
+    }),
+  ),
+);
+const updateOnly = new BreatherBatch(batchPatterns[0][1], N, {
+  rates: crowdRates,
+  phases: crowdPhases,
+  seeds: crowdSeeds,
+});
 function batchUpdateRound() {
   for (let f = 0; f < FRAMES; f++) updateOnly.update(DT);
   sink += updateOnly.time;
@@ -174,25 +219,43 @@ const names = [
   ...batchPatterns.map(([name]) => `BreatherBatch, ${name}: update + weights(Float32Array)`),
   "BreatherBatch, linear (neutral): update alone",
 ];
-const results = timeAll([baselineRound, updateRound, weightsRound, frameRound, ...batchRounds, batchUpdateRound]);
+const results = timeAll([
+  baselineRound,
+  updateRound,
+  weightsRound,
+  frameRound,
+  ...batchRounds,
+  batchUpdateRound,
+]);
 const base = results[0][0];
 const cpu = os.cpus()[0]?.model ?? "unknown CPU";
-console.log(`Node ${process.version}, ${cpu}, load average ${os.loadavg()[0].toFixed(1)}, ` +
-  `${N.toLocaleString("en")} breathers × ${FRAMES} frames, best and median of ${ROUNDS} interleaved rounds ` +
-  `(checksum ${sink.toFixed(3)})\n`);
-console.log("| loop | updates/s (best) | updates/s (median) | ms per 60 fps frame (best) | × baseline (best) |");
+console.log(
+  `Node ${process.version}, ${cpu}, load average ${os.loadavg()[0].toFixed(1)}, ` +
+    `${N.toLocaleString("en")} breathers × ${FRAMES} frames, best and median of ${ROUNDS} interleaved rounds ` +
+    `(checksum ${sink.toFixed(3)})\n`,
+);
+console.log(
+  "| loop | updates/s (best) | updates/s (median) | ms per 60 fps frame (best) | × baseline (best) |",
+);
 console.log("|---|---:|---:|---:|---:|");
 results.forEach(([best, med], i) => {
-  console.log(`| ${names[i]} | ${(perRound / best / 1e6).toFixed(1)} M | ${(perRound / med / 1e6).toFixed(1)} M | ` +
-    `${((best / FRAMES) * 1000).toFixed(3)} | ${(best / base).toFixed(2)} |`);
+  console.log(
+    `| ${names[i]} | ${(perRound / best / 1e6).toFixed(1)} M | ${(perRound / med / 1e6).toFixed(1)} M | ` +
+      `${((best / FRAMES) * 1000).toFixed(3)} | ${(best / base).toFixed(2)} |`,
+  );
 });
 const updateRate = perRound / results[1][0];
-console.log(`\nupdate: ${(updateRate / 1e6).toFixed(1)} M updates/s (best round), target ≥ ${TARGET / 1e6} M: ` +
-  (updateRate >= TARGET ? "met" : "NOT met"));
+console.log(
+  `\nupdate: ${(updateRate / 1e6).toFixed(1)} M updates/s (best round), target ≥ ${TARGET / 1e6} M: ` +
+    (updateRate >= TARGET ? "met" : "NOT met"),
+);
 batchPatterns.forEach(([name], i) => {
   const [best, med] = results[4 + i];
   const rate = perRound / best;
-  console.log(`BreatherBatch, ${name}: update + weights ${(rate / 1e6).toFixed(1)} M breather-updates/s (best round), ` +
-    `${(perRound / med / 1e6).toFixed(1)} M (median), target ≥ ${BATCH_TARGET / 1e6} M: ` +
-    (rate >= BATCH_TARGET ? "met" : "NOT met") + (perRound / med >= BATCH_TARGET ? "" : " (not at the median)"));
+  console.log(
+    `BreatherBatch, ${name}: update + weights ${(rate / 1e6).toFixed(1)} M breather-updates/s (best round), ` +
+      `${(perRound / med / 1e6).toFixed(1)} M (median), target ≥ ${BATCH_TARGET / 1e6} M: ` +
+      (rate >= BATCH_TARGET ? "met" : "NOT met") +
+      (perRound / med >= BATCH_TARGET ? "" : " (not at the median)"),
+  );
 });

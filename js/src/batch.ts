@@ -27,7 +27,16 @@
  * @module
  */
 
-import { AT_CYCLE_END, BALANCE, DEPTH_RAMP, IMMEDIATE, RAMP_RANGE, SNAP, TRANSITIONS, type Transition } from "./breather.js";
+import {
+  AT_CYCLE_END,
+  BALANCE,
+  DEPTH_RAMP,
+  IMMEDIATE,
+  RAMP_RANGE,
+  SNAP,
+  TRANSITIONS,
+  type Transition,
+} from "./breather.js";
 import { CommandError, PatternError, show } from "./errors.js";
 import { GOLDEN, mix32 } from "./noise.js";
 import { INFINITE, Pattern, type Layer } from "./pattern.js";
@@ -79,9 +88,17 @@ interface Info {
 }
 
 const TYPED: [abstract new (...args: never[]) => ArrayBufferView, string][] = [
-  [Float64Array, "float64"], [Float32Array, "float32"], [Int8Array, "int8"], [Int16Array, "int16"],
-  [Int32Array, "int32"], [Uint8Array, "uint8"], [Uint8ClampedArray, "uint8"], [Uint16Array, "uint16"],
-  [Uint32Array, "uint32"], [BigInt64Array, "int64"], [BigUint64Array, "uint64"],
+  [Float64Array, "float64"],
+  [Float32Array, "float32"],
+  [Int8Array, "int8"],
+  [Int16Array, "int16"],
+  [Int32Array, "int32"],
+  [Uint8Array, "uint8"],
+  [Uint8ClampedArray, "uint8"],
+  [Uint16Array, "uint16"],
+  [Uint32Array, "uint32"],
+  [BigInt64Array, "int64"],
+  [BigUint64Array, "uint64"],
 ];
 
 const isNumeric = (dtype: string): boolean => /^(u?int|float)\d+$/.test(dtype);
@@ -117,9 +134,15 @@ function inspect(value: unknown): Info {
     if (value.length === 0) return { shape: [0], dtype: "float64", flat: [] };
     const items = value.map(inspect);
     const sub = items[0].shape;
-    const regular = items.every((x) => x.shape.length === sub.length && x.shape.every((d, i) => d === sub[i]));
+    const regular = items.every(
+      (x) => x.shape.length === sub.length && x.shape.every((d, i) => d === sub[i]),
+    );
     if (!regular) return { shape: [value.length], dtype: "object", flat: value };
-    return { shape: [value.length, ...sub], dtype: promote(items.map((x) => x.dtype)), flat: items.flatMap((x) => x.flat) };
+    return {
+      shape: [value.length, ...sub],
+      dtype: promote(items.map((x) => x.dtype)),
+      flat: items.flatMap((x) => x.flat),
+    };
   }
   switch (typeof value) {
     case "number":
@@ -181,7 +204,9 @@ function scalar(name: string, value: unknown, lo: number, hi: number, unit = "")
     throw new CommandError(`${name}: ${show(value)} is not a finite number`);
   }
   if (!(lo <= value && value <= hi)) {
-    throw new CommandError(`${name}: ${show(value)} is outside [${show(lo)}, ${show(hi)}]` + (unit ? ` ${unit}` : ""));
+    throw new CommandError(
+      `${name}: ${show(value)} is outside [${show(lo)}, ${show(hi)}]` + (unit ? ` ${unit}` : ""),
+    );
   }
   return value;
 }
@@ -190,8 +215,15 @@ function scalar(name: string, value: unknown, lo: number, hi: number, unit = "")
  * `value` (a number, or an array of `n` numbers) as a new Float64Array of `n`, checked to be
  * finite and in [lo, hi] (or [lo, hi) with `hiOpen`). Errors name the first bad one.
  */
-function floats(name: string, value: unknown, n: number, lo: number, hi: number, unit = "",
-  hiOpen = false): Float64Array {
+function floats(
+  name: string,
+  value: unknown,
+  n: number,
+  lo: number,
+  hi: number,
+  unit = "",
+  hiOpen = false,
+): Float64Array {
   const info = inspect(value);
   if (!isNumeric(info.dtype)) {
     const what = info.shape.length === 0 ? show(value) : `an array of ${info.dtype}`;
@@ -199,15 +231,17 @@ function floats(name: string, value: unknown, n: number, lo: number, hi: number,
   }
   const one = info.shape.length === 0;
   if (!one && !sameShape(info.shape, n)) {
-    throw new CommandError(`${name}: an array of shape ${shapeText(info.shape)} is not a number or ` +
-      `an array of shape (${n},)`);
+    throw new CommandError(
+      `${name}: an array of shape ${shapeText(info.shape)} is not a number or ` + `an array of shape (${n},)`,
+    );
   }
   const arr = new Float64Array(n); // a copy: the caller's array is never kept
   if (one) arr.fill(info.flat[0] as number);
   else for (let i = 0; i < n; i++) arr[i] = info.flat[i] as number;
   const where = (i: number) => (one ? name : `${name}[${i}]`);
   for (let i = 0; i < n; i++) {
-    if (!Number.isFinite(arr[i])) throw new CommandError(`${where(i)}: ${show(arr[i])} is not a finite number`);
+    if (!Number.isFinite(arr[i]))
+      throw new CommandError(`${where(i)}: ${show(arr[i])} is not a finite number`);
   }
   for (let i = 0; i < n; i++) {
     const x = arr[i];
@@ -233,12 +267,14 @@ function seedsOf(value: unknown, n: number): Float64Array {
     throw new CommandError(`seeds: ${what} is not ${bounds} or an array of ${n} of them`);
   }
   if (!sameShape(info.shape, n)) {
-    throw new CommandError(`seeds: an array of shape ${shapeText(info.shape)} is not an integer or ` +
-      `an array of shape (${n},)`);
+    throw new CommandError(
+      `seeds: an array of shape ${shapeText(info.shape)} is not an integer or ` + `an array of shape (${n},)`,
+    );
   }
   const out = Float64Array.from(info.flat as number[]);
   for (let i = 0; i < n; i++) {
-    if (!(0 <= out[i] && out[i] <= 0xffffffff)) throw new CommandError(`seeds[${i}]: ${show(out[i])} is not ${bounds}`);
+    if (!(0 <= out[i] && out[i] <= 0xffffffff))
+      throw new CommandError(`seeds[${i}]: ${show(out[i])} is not ${bounds}`);
   }
   return out;
 }
@@ -246,15 +282,18 @@ function seedsOf(value: unknown, n: number): Float64Array {
 function checkDepths(value: unknown, n: number, isDefault: boolean): [Float64Array, Float64Array] {
   const info = inspect(value);
   if (!isNumeric(info.dtype)) {
-    throw new CommandError(`depths: expected a pair (lo, hi) or an array of shape (${n}, 2), ` +
-      `not ${info.shape.length === 0 ? show(value) : "an array of " + info.dtype}`);
+    throw new CommandError(
+      `depths: expected a pair (lo, hi) or an array of shape (${n}, 2), ` +
+        `not ${info.shape.length === 0 ? show(value) : "an array of " + info.dtype}`,
+    );
   }
   let pair: boolean;
   if (sameShape(info.shape, 2)) pair = true;
   else if (sameShape(info.shape, n, 2)) pair = false;
   else {
-    throw new CommandError(`depths: an array of shape ${shapeText(info.shape)} is not a pair (lo, hi) ` +
-      `or of shape (${n}, 2)`);
+    throw new CommandError(
+      `depths: an array of shape ${shapeText(info.shape)} is not a pair (lo, hi) ` + `or of shape (${n}, 2)`,
+    );
   }
   const flat = info.flat as number[];
   const lo = new Float64Array(n);
@@ -269,13 +308,16 @@ function checkDepths(value: unknown, n: number, isDefault: boolean): [Float64Arr
   };
   [lo, hi].forEach((col, j) => {
     for (let i = 0; i < n; i++) {
-      if (!Number.isFinite(col[i])) throw new CommandError(`${where(i, j)}: ${show(col[i])} is not a finite number`);
+      if (!Number.isFinite(col[i]))
+        throw new CommandError(`${where(i, j)}: ${show(col[i])} is not a finite number`);
     }
     for (let i = 0; i < n; i++) {
-      if (col[i] < 0.0 || col[i] > 1.0) throw new CommandError(`${where(i, j)}: ${show(col[i])} is outside [0, 1]`);
+      if (col[i] < 0.0 || col[i] > 1.0)
+        throw new CommandError(`${where(i, j)}: ${show(col[i])} is outside [0, 1]`);
     }
   });
-  if (!isDefault) { // a layer's own depth may be flat (a keyframe cycle of equal volumes)
+  if (!isDefault) {
+    // a layer's own depth may be flat (a keyframe cycle of equal volumes)
     for (let i = 0; i < n; i++) {
       if (!(lo[i] < hi[i])) {
         throw new CommandError(`${where(i)}: [${show(lo[i])}, ${show(hi[i])}] must rise (low < high)`);
@@ -290,21 +332,30 @@ function checkPattern(pattern: unknown): asserts pattern is Pattern {
     throw new CommandError(`pattern: expected a Pattern, not ${typeName(pattern)}`);
   }
   if (pattern.layers.length !== 1) {
-    throw new PatternError([`layers: BreatherBatch plays one looping layer; ${show(pattern.name)} ` +
-      `has ${pattern.layers.length} layers (use Breather for layer stacks)`]);
+    throw new PatternError([
+      `layers: BreatherBatch plays one looping layer; ${show(pattern.name)} ` +
+        `has ${pattern.layers.length} layers (use Breather for layer stacks)`,
+    ]);
   }
   const layer = pattern.layers[0];
   const cycle = layer.cycle;
   const problems: string[] = [];
   if (!(KINDS as readonly string[]).includes(cycle.kind)) {
-    problems.push(`layers[0].cycle.kind: ${show(cycle.kind)} is not one of ` + KINDS.join(", ") +
-      " (BreatherBatch plays breathing cycles; use Breather for holds)");
+    problems.push(
+      `layers[0].cycle.kind: ${show(cycle.kind)} is not one of ` +
+        KINDS.join(", ") +
+        " (BreatherBatch plays breathing cycles; use Breather for holds)",
+    );
   } else if (!cycle.relative) {
-    problems.push(`layers[0].cycle.domain: ${show(cycle.domain)} is not "relative" ` +
-      "(a BreatherBatch sets each breather's period from its rate)");
+    problems.push(
+      `layers[0].cycle.domain: ${show(cycle.domain)} is not "relative" ` +
+        "(a BreatherBatch sets each breather's period from its rate)",
+    );
   }
   if (layer.repeat !== INFINITE) {
-    problems.push(`layers[0].repeat: ${show(layer.repeat)} is not "infinite" (a BreatherBatch layer loops forever)`);
+    problems.push(
+      `layers[0].repeat: ${show(layer.repeat)} is not "infinite" (a BreatherBatch layer loops forever)`,
+    );
   }
   if (problems.length) throw new PatternError(problems);
 }
@@ -320,9 +371,12 @@ export function noiseOf(hash: number, run: number, channel: number): number {
 
 function checkOut(what: string, out: Floats, need: number, per: string): void {
   if (!(out instanceof Float32Array || out instanceof Float64Array) || out.length < need) {
-    throw new CommandError(`${what}: out must be a Float32Array or Float64Array of at least ${need} ` +
-      `elements (${per}), not ${out instanceof Float32Array || out instanceof Float64Array
-        ? `one of ${out.length}` : typeName(out)}`);
+    throw new CommandError(
+      `${what}: out must be a Float32Array or Float64Array of at least ${need} ` +
+        `elements (${per}), not ${
+          out instanceof Float32Array || out instanceof Float64Array ? `one of ${out.length}` : typeName(out)
+        }`,
+    );
   }
 }
 
@@ -439,7 +493,8 @@ export class BreatherBatch {
     const base = floats("balance", balance, n, 0.0, 1.0);
     let balances: Float64Array | null = inspect(balance).shape.length === 0 ? null : base;
     let one = base[0];
-    if (pattern.balance !== null) { // the pattern's balance wins, as in Breather
+    if (pattern.balance !== null) {
+      // the pattern's balance wins, as in Breather
       balances = null;
       one = pattern.balance;
     }
@@ -599,7 +654,8 @@ export class BreatherBatch {
   /** `Entry.startRun` for breather `i`, whose run ends at `tb`, anchored at `volume`. */
   private _startRun(i: number, tb: number, volume: number): void {
     const pendingRate = this._pendingRate;
-    if (pendingRate !== null && pendingRate[i] === pendingRate[i]) { // not NaN
+    if (pendingRate !== null && pendingRate[i] === pendingRate[i]) {
+      // not NaN
       this._rate[i] = pendingRate[i];
       pendingRate[i] = NaN;
     }
@@ -685,8 +741,13 @@ export class BreatherBatch {
    * `at_cycle_end` (default): from each breather's next run. `immediate`: lo and hi glide from
    * their values now along smoothstep over `ramp` seconds ([0.05, 60]).
    */
-  setDepth(low: PerBreather, high: PerBreather, transition: Transition = AT_CYCLE_END,
-    ramp: number = DEPTH_RAMP, options: WhereOption = {}): void {
+  setDepth(
+    low: PerBreather,
+    high: PerBreather,
+    transition: Transition = AT_CYCLE_END,
+    ramp: number = DEPTH_RAMP,
+    options: WhereOption = {},
+  ): void {
     const sel = this._selection(options.where);
     const m = sel === null ? this.n : sel.length;
     const lo = floats("low", low, m, 0.0, 1.0);
@@ -694,8 +755,9 @@ export class BreatherBatch {
     for (let j = 0; j < m; j++) {
       if (!(lo[j] < hi[j])) {
         const both = inspect(low).shape.length === 0 && inspect(high).shape.length === 0;
-        throw new CommandError(`${both ? "depth" : `depth[${j}]`}: [${show(lo[j])}, ${show(hi[j])}] must rise ` +
-          "(low < high)");
+        throw new CommandError(
+          `${both ? "depth" : `depth[${j}]`}: [${show(lo[j])}, ${show(hi[j])}] must rise ` + "(low < high)",
+        );
       }
     }
     ramp = scalar("ramp", ramp, RAMP_RANGE[0], RAMP_RANGE[1], "s");
@@ -714,7 +776,8 @@ export class BreatherBatch {
       return;
     }
     const t = this._time;
-    if (!this._gliding) { // the first glide since every other ended
+    if (!this._gliding) {
+      // the first glide since every other ended
       if (this._glideDur === null) {
         this._glideLo = new Float64Array(this.n);
         this._glideHi = new Float64Array(this.n);
@@ -804,7 +867,8 @@ export class BreatherBatch {
     const T = this._period[i];
     let x = t - this._start[i];
     const p1 = this._pauseIn;
-    if (p1 !== 0.0) { // the time spent in the post-inspiratory pause does not advance τ
+    if (p1 !== 0.0) {
+      // the time spent in the post-inspiratory pause does not advance τ
       let paused = x - T * peak;
       paused = paused < 0.0 ? 0.0 : paused > p1 ? p1 : paused;
       x -= paused;
@@ -855,9 +919,23 @@ export class BreatherBatch {
       hi = nowHi;
     }
     const b = this._balance;
-    evaluate(out, stride, t, this.n, this._start, this._period, lo, hi, this._anchor, this._amp, this._seg,
-      this._shape, stride === 1 ? null : this._balances,
-      stride === 1 ? 1.0 : Math.min(1.0, 2.0 * b), stride === 1 ? 1.0 : Math.min(1.0, 2.0 * (1.0 - b)));
+    evaluate(
+      out,
+      stride,
+      t,
+      this.n,
+      this._start,
+      this._period,
+      lo,
+      hi,
+      this._anchor,
+      this._amp,
+      this._seg,
+      this._shape,
+      stride === 1 ? null : this._balances,
+      stride === 1 ? 1.0 : Math.min(1.0, 2.0 * b),
+      stride === 1 ? 1.0 : Math.min(1.0, 2.0 * (1.0 - b)),
+    );
   }
 }
 
@@ -900,7 +978,8 @@ function compile(cycle: Layer["cycle"]): Shape {
     table[row + INV_H] = 1.0 / h;
     table[row + Y0] = shape[k];
     table[row + DY] = shape[k + 1] - shape[k];
-    if (slopes.length) { // PCHIP: the Hermite basis of MODEL §2 gathered by powers of a
+    if (slopes.length) {
+      // PCHIP: the Hermite basis of MODEL §2 gathered by powers of a
       const y0 = shape[k];
       const y1 = shape[k + 1];
       const hd0 = h * slopes[k];
@@ -912,7 +991,10 @@ function compile(cycle: Layer["cycle"]): Shape {
   }
   return Object.freeze({
     code: cycle.kind === "spline" ? SPLINE : cycle.kind === "sine" ? SINE : PIECEWISE,
-    table, inner: taus.length - 2, last: intervals - 1, peak: cycle.peak,
+    table,
+    inner: taus.length - 2,
+    last: intervals - 1,
+    peak: cycle.peak,
     invAnchorTau: 1.0 / Math.max(taus[1], cycle.peak), // MODEL §3: τa = max(τ1, τp)
     pauseIn: cycle.postInspiratoryPause,
   });
@@ -932,9 +1014,23 @@ function compile(cycle: Layer["cycle"]): Shape {
  * max(0, w) is (w + |w|)/2, which is exact. The branches left test loop-invariant values (kind, pause,
  * irregularity, layout) or nearly constant ones (the clamps, the cached interval).
  */
-function evaluate(out: Floats, stride: 1 | 2, t: number, n: number, start: Float64Array, period: Float64Array,
-  lo: Float64Array, hi: Float64Array, anchor: Float64Array, amp: Float64Array | null, seg: Int32Array | null,
-  shape: Shape, balances: Float64Array | null, chest: number, belly: number): void {
+function evaluate(
+  out: Floats,
+  stride: 1 | 2,
+  t: number,
+  n: number,
+  start: Float64Array,
+  period: Float64Array,
+  lo: Float64Array,
+  hi: Float64Array,
+  anchor: Float64Array,
+  amp: Float64Array | null,
+  seg: Int32Array | null,
+  shape: Shape,
+  balances: Float64Array | null,
+  chest: number,
+  belly: number,
+): void {
   const { code, table, inner, last, peak, invAnchorTau } = shape;
   const p1 = shape.pauseIn;
   const knot = inner >= 1 ? table[ROW] : 2.0; // the first inner knots
@@ -957,8 +1053,16 @@ function evaluate(out: Floats, stride: 1 | 2, t: number, n: number, start: Float
   const be = +belly;
   if (now !== now || pause !== pause || ch !== ch || be !== be) return; // (never: NaN)
   // (never true; the loop runs about 5% faster after it, as measured)
-  if (start.length < n || period.length < n || lo.length < n || hi.length < n || anchor.length < n ||
-    (amp !== null && amp.length < n) || out.length < stride * n) throw new RangeError("short arrays");
+  if (
+    start.length < n ||
+    period.length < n ||
+    lo.length < n ||
+    hi.length < n ||
+    anchor.length < n ||
+    (amp !== null && amp.length < n) ||
+    out.length < stride * n
+  )
+    throw new RangeError("short arrays");
   for (let i = 0; i < n; i++) {
     // τ: inspiration and expiration are one straight map; the post-inspiratory pause does not advance it
     const T = period[i];
@@ -974,11 +1078,13 @@ function evaluate(out: Floats, stride: 1 | 2, t: number, n: number, start: Float
     let k = 0;
     if (inner === 1) {
       k = +(tau >= knot);
-    } else if (inner <= 4) { // four comparisons, the knots past the last inner one at 2 (never reached)
+    } else if (inner <= 4) {
+      // four comparisons, the knots past the last inner one at 2 (never reached)
       k = +(tau >= knot) + +(tau >= knot2) + +(tau >= knot3) + +(tau >= knot4);
     } else if (seg === null) {
       for (let j = 1; j <= inner; j++) k += +(tau >= table[row1 * j]);
-    } else { // from the one found last time (τ moves forward within a run; a new run starts at 0)
+    } else {
+      // from the one found last time (τ moves forward within a run; a new run starts at 0)
       k = seg[i];
       while (k < last && tau >= table[row1 * k + next]) k++;
       while (k > 0 && tau < table[row1 * k]) k--;

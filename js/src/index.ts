@@ -20,29 +20,79 @@
  */
 
 export {
-  AT_CYCLE_END, BALANCE, BALANCE_RAMP, Breather, DEPTH_RAMP, IMMEDIATE, MAX_DT, MAX_EVENTS, MAX_QUEUED,
-  MAX_STACK, RAMP_RANGE, SNAP, SUSPEND_RANGE, TARGETS,
-  TRANSITIONS, type BreatherOptions, type BreatherState, type Transition, type Weights,
+  AT_CYCLE_END,
+  BALANCE,
+  BALANCE_RAMP,
+  Breather,
+  DEPTH_RAMP,
+  IMMEDIATE,
+  MAX_DT,
+  MAX_EVENTS,
+  MAX_QUEUED,
+  MAX_STACK,
+  RAMP_RANGE,
+  SNAP,
+  SUSPEND_RANGE,
+  TARGETS,
+  TRANSITIONS,
+  type BreatherOptions,
+  type BreatherState,
+  type Transition,
+  type Weights,
 } from "./breather.js";
 export {
-  BreatherBatch, KINDS as BATCH_KINDS, type BatchKind, type BatchOptions, type DepthsArgument, type Floats,
-  type PerBreather, type Where, type WhereOption,
+  BreatherBatch,
+  KINDS as BATCH_KINDS,
+  type BatchKind,
+  type BatchOptions,
+  type DepthsArgument,
+  type Floats,
+  type PerBreather,
+  type Where,
+  type WhereOption,
 } from "./batch.js";
 export { Cycle, DOMAINS, KINDS, QUIET_DEPTH, REST_VOLUME, type Domain, type Kind } from "./cycle.js";
 export { CommandError, PatternError, RespiraError, UnknownNameError, jsNumber, show } from "./errors.js";
 export { Event, TYPES as EVENT_TYPES, type EventType } from "./events.js";
 export {
-  Affect, Library, STATES, affect, affects, gestures, library, loadLibrary, neutral, state,
-  useLibrary, type Face,
+  Affect,
+  Library,
+  STATES,
+  affect,
+  affects,
+  gestures,
+  library,
+  loadLibrary,
+  neutral,
+  state,
+  useLibrary,
+  type Face,
 } from "./library.js";
 export { noise } from "./noise.js";
 export {
-  DEFAULT_RATE, INFINITE, Layer, Pattern, loadLayer, loadPattern, type Gestures, type LayerOptions,
+  DEFAULT_RATE,
+  INFINITE,
+  Layer,
+  Pattern,
+  loadLayer,
+  loadPattern,
+  type Gestures,
+  type LayerOptions,
   type PatternOptions,
 } from "./pattern.js";
 export {
-  COMMANDS, Player, perform, play, type CommandName, type EventRecord, type Input, type Played, type PlayerOptions,
-  type Sample, type Script, type Step,
+  COMMANDS,
+  Player,
+  perform,
+  play,
+  type CommandName,
+  type EventRecord,
+  type Input,
+  type Played,
+  type PlayerOptions,
+  type Sample,
+  type Script,
+  type Step,
 } from "./script.js";
 export { checkLayer, checkPattern } from "./validate.js";
 

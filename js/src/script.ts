@@ -28,7 +28,14 @@ import { loadLayer, loadPattern, type Gestures } from "./pattern.js";
 
 /** The commands a step may give (the Breather's methods, by their Python names). */
 export const COMMANDS = Object.freeze([
-  "push", "pop", "set_pattern", "gesture", "suspend", "set_rate", "set_depth", "set_balance",
+  "push",
+  "pop",
+  "set_pattern",
+  "gesture",
+  "suspend",
+  "set_rate",
+  "set_depth",
+  "set_balance",
 ] as const);
 /** A command a step may give. */
 export type CommandName = (typeof COMMANDS)[number];
@@ -171,7 +178,8 @@ export class Player {
   constructor(input: Input, options: PlayerOptions = {}) {
     this.gestures = options.gestures ?? libraryGestures();
     this.breather = new Breather(loadPattern(input.pattern, this.gestures), {
-      seed: input.seed ?? 0, balance: input.balance ?? 0.5,
+      seed: input.seed ?? 0,
+      balance: input.balance ?? 0.5,
     });
     this.layers = options.layers ?? false;
   }
@@ -185,7 +193,10 @@ export class Player {
     if ("sample" in step) {
       const found = this._found();
       const sample: Sample = {
-        label: step.sample as string, time: b.time, volume: b.volume(), weights: b.weights(),
+        label: step.sample as string,
+        time: b.time,
+        volume: b.volume(),
+        weights: b.weights(),
         events: [...this._carried, ...found],
       };
       if (this.layers) sample.layers = b.layers;
@@ -243,7 +254,9 @@ export function play(script: Script, options: PlayerOptions = {}): Played {
       } else if (step.error === undefined) {
         problems.push(`step ${i} ${JSON.stringify(step)}: unexpected ${error.name}: ${error.message}`);
       } else if (error.message !== step.error) {
-        problems.push(`step ${i}: raised ${JSON.stringify(error.message)}, expected ${JSON.stringify(step.error)}`);
+        problems.push(
+          `step ${i}: raised ${JSON.stringify(error.message)}, expected ${JSON.stringify(step.error)}`,
+        );
       } else if (JSON.stringify(player.breather.state()) !== before) {
         problems.push(`step ${i}: the refused command changed the state`);
       } else {

@@ -14,8 +14,23 @@ import { describe, expect, it } from "vitest";
 
 import { cosPi, noiseOf } from "../src/batch.js";
 import {
-  AT_CYCLE_END, BATCH_KINDS, Breather, BreatherBatch, CommandError, Cycle, IMMEDIATE, INFINITE, Layer,
-  Pattern, PatternError, TARGETS, affect, gestures, loadPattern, noise, type Transition,
+  AT_CYCLE_END,
+  BATCH_KINDS,
+  Breather,
+  BreatherBatch,
+  CommandError,
+  Cycle,
+  IMMEDIATE,
+  INFINITE,
+  Layer,
+  Pattern,
+  PatternError,
+  TARGETS,
+  affect,
+  gestures,
+  loadPattern,
+  noise,
+  type Transition,
 } from "../src/node.js";
 import * as respira from "../src/node.js";
 import { mix32 } from "../src/noise.js";
@@ -28,18 +43,31 @@ type Pair = [number, number];
 
 // ----- helpers ------------------------------------------------------------------------------
 
-function patternOf(cycle: Raw, options: { irregularity?: number; layerBalance?: number | null;
-  balance?: number | null; rate?: number } = {}): Pattern {
+function patternOf(
+  cycle: Raw,
+  options: {
+    irregularity?: number;
+    layerBalance?: number | null;
+    balance?: number | null;
+    rate?: number;
+  } = {},
+): Pattern {
   const layer: Raw = { name: "crowd", cycle, irregularity: options.irregularity ?? 0.0 };
-  if (options.layerBalance !== undefined && options.layerBalance !== null) layer["balance"] = options.layerBalance;
+  if (options.layerBalance !== undefined && options.layerBalance !== null)
+    layer["balance"] = options.layerBalance;
   if (options.rate !== undefined) layer["rate"] = options.rate;
   const raw: Raw = { name: "crowd", layers: [layer] };
   if (options.balance !== undefined && options.balance !== null) raw["balance"] = options.balance;
   return loadPattern(raw);
 }
 
-const KEYFRAMES = [{ time: 0, volume: 0.1 }, { time: 0.3, volume: 0.45 }, { time: 0.4, volume: 0.4 },
-  { time: 0.7, volume: 0.2 }, { time: 1, volume: 0.15 }];
+const KEYFRAMES = [
+  { time: 0, volume: 0.1 },
+  { time: 0.3, volume: 0.45 },
+  { time: 0.4, volume: 0.4 },
+  { time: 0.7, volume: 0.2 },
+  { time: 1, volume: 0.15 },
+];
 
 function cycleOf(kind: string, pauseIn = 0.0, pauseEx = 0.0): Raw {
   const raw: Raw = { kind };
@@ -50,13 +78,28 @@ function cycleOf(kind: string, pauseIn = 0.0, pauseEx = 0.0): Raw {
 }
 
 /** The Breather that breather `i` of a batch must equal: its own rate and depth, advanced by its phase. */
-function twinOf(pattern: Pattern, rate: number, depth: Pair, seed: number, phase: number, balance: number): Breather {
+function twinOf(
+  pattern: Pattern,
+  rate: number,
+  depth: Pair,
+  seed: number,
+  phase: number,
+  balance: number,
+): Breather {
   const layer = pattern.layers[0];
   const cycle = layer.cycle;
   const own = new Layer(cycle, {
-    name: layer.name, rate, depth, repeat: layer.repeat, balance: layer.balance, irregularity: layer.irregularity,
+    name: layer.name,
+    rate,
+    depth,
+    repeat: layer.repeat,
+    balance: layer.balance,
+    irregularity: layer.irregularity,
   });
-  const b = new Breather(new Pattern([own], { name: pattern.name, balance: pattern.balance }), { seed, balance });
+  const b = new Breather(new Pattern([own], { name: pattern.name, balance: pattern.balance }), {
+    seed,
+    balance,
+  });
   if (phase > 0) {
     let period = 60.0 / rate;
     if (layer.irregularity > 0) period *= 1.0 + layer.irregularity * noise(seed, 0, 0, 0);
@@ -66,8 +109,15 @@ function twinOf(pattern: Pattern, rate: number, depth: Pair, seed: number, phase
 }
 
 /** A batch and the n Breathers it must equal (Breather i advanced by its phase shift). */
-function twins(pattern: Pattern, n: number, rates: number[], depths: Pair[], seeds: number[],
-  phases: number[] | null = null, balance = 0.5): [BreatherBatch, Breather[]] {
+function twins(
+  pattern: Pattern,
+  n: number,
+  rates: number[],
+  depths: Pair[],
+  seeds: number[],
+  phases: number[] | null = null,
+  balance = 0.5,
+): [BreatherBatch, Breather[]] {
   const batch = new BreatherBatch(pattern, n, { rates, depths, seeds, phases, balance });
   const breathers: Breather[] = [];
   for (let i = 0; i < n; i++) {
@@ -98,7 +148,13 @@ function assertSame(batch: BreatherBatch, breathers: Breather[], weights = true)
   const v = batch.volume();
   expect(v).toBeInstanceOf(Float64Array);
   expect(v.length).toBe(breathers.length);
-  expect(differences(`volume at ${batch.time}`, v, breathers.map((b) => b.volume()))).toEqual([]);
+  expect(
+    differences(
+      `volume at ${batch.time}`,
+      v,
+      breathers.map((b) => b.volume()),
+    ),
+  ).toEqual([]);
   if (weights) {
     const w = batch.weights();
     expect(w.length).toBe(2 * breathers.length);
@@ -117,7 +173,9 @@ function commandBoth(batch: BreatherBatch, breathers: Breather[], command: Comma
     command.sel.forEach((i, j) => breathers[i].setRate(command.rates[j], command.transition));
   } else {
     batch.setDepth(command.lows, command.highs, command.transition, command.ramp, { where: mask });
-    command.sel.forEach((i, j) => breathers[i].setDepth(command.lows[j], command.highs[j], command.transition, command.ramp));
+    command.sel.forEach((i, j) =>
+      breathers[i].setDepth(command.lows[j], command.highs[j], command.transition, command.ramp),
+    );
   }
 }
 
@@ -143,8 +201,10 @@ function rng(seed: number): (lo?: number, hi?: number) => number {
   };
 }
 
-const range = (n: number, from = 0, step = 1): number[] => Array.from({ length: Math.max(0, Math.ceil((n - from) / step)) }, (_, i) => from + i * step);
-const linspace = (a: number, b: number, n: number): number[] => Array.from({ length: n }, (_, i) => a + ((b - a) * i) / (n - 1));
+const range = (n: number, from = 0, step = 1): number[] =>
+  Array.from({ length: Math.max(0, Math.ceil((n - from) / step)) }, (_, i) => from + i * step);
+const linspace = (a: number, b: number, n: number): number[] =>
+  Array.from({ length: n }, (_, i) => a + ((b - a) * i) / (n - 1));
 
 // ----- arbitraries (python/tests/test_batch.py's strategies) --------------------------------
 
@@ -153,35 +213,58 @@ const fraction = real(0.0, 1.0);
 
 const cycles: fc.Arbitrary<Raw> = fc.constantFrom(...BATCH_KINDS).chain((kind) => {
   const pauses = fc.option(fc.tuple(real(0.0, 1.5), real(0.0, 1.5)), { nil: undefined });
-  const shape: fc.Arbitrary<Raw> = kind === "linear" || kind === "sine"
-    ? fc.option(real(0.25, 4.0), { nil: undefined }).map((ie) => (ie === undefined ? {} : { ie_ratio: ie }))
-    : fc.uniqueArray(fc.integer({ min: 20, max: 980 }), { maxLength: 5 }).chain((inner) => {
-      const times = [0, ...[...inner].sort((a, b) => a - b).filter((x, i, xs) => i === 0 || x - xs[i - 1] >= 5), 1000]
-        .map((x) => x / 1000);
-      return fc.array(fraction, { minLength: times.length, maxLength: times.length })
-        .map((volumes) => ({ keyframes: times.map((time, i) => ({ time, volume: volumes[i] })) }));
-    });
+  const shape: fc.Arbitrary<Raw> =
+    kind === "linear" || kind === "sine"
+      ? fc.option(real(0.25, 4.0), { nil: undefined }).map((ie) => (ie === undefined ? {} : { ie_ratio: ie }))
+      : fc.uniqueArray(fc.integer({ min: 20, max: 980 }), { maxLength: 5 }).chain((inner) => {
+          const times = [
+            0,
+            ...[...inner].sort((a, b) => a - b).filter((x, i, xs) => i === 0 || x - xs[i - 1] >= 5),
+            1000,
+          ].map((x) => x / 1000);
+          return fc
+            .array(fraction, { minLength: times.length, maxLength: times.length })
+            .map((volumes) => ({ keyframes: times.map((time, i) => ({ time, volume: volumes[i] })) }));
+        });
   return fc.tuple(shape, pauses).map(([s, p]) => ({
-    kind, ...s, ...(p === undefined ? {} : { post_inspiratory_pause: p[0], post_expiratory_pause: p[1] }),
+    kind,
+    ...s,
+    ...(p === undefined ? {} : { post_inspiratory_pause: p[0], post_expiratory_pause: p[1] }),
   }));
 });
 
-const depthPairs = (n: number): fc.Arbitrary<Pair[]> => fc.array(
-  real(0.0, 0.9).chain((lo) => real(lo + 0.01, 1.0).map((hi): Pair => [lo, hi])), { minLength: n, maxLength: n });
+const depthPairs = (n: number): fc.Arbitrary<Pair[]> =>
+  fc.array(
+    real(0.0, 0.9).chain((lo) => real(lo + 0.01, 1.0).map((hi): Pair => [lo, hi])),
+    { minLength: n, maxLength: n },
+  );
 
-const commands = (n: number): fc.Arbitrary<Command> => fc.tuple(
-  fc.uniqueArray(fc.integer({ min: 0, max: n - 1 }), { minLength: 1, maxLength: n }).map((s) => [...s].sort((a, b) => a - b)),
-  fc.constantFrom<Transition>(AT_CYCLE_END, IMMEDIATE), fc.boolean(),
-).chain(([sel, transition, rate]): fc.Arbitrary<Command> => {
-  if (rate) {
-    return fc.array(real(1.0, 120.0), { minLength: sel.length, maxLength: sel.length })
-      .map((rates) => ({ kind: "rate", sel, rates, transition }));
-  }
-  return fc.tuple(depthPairs(sel.length), fc.oneof(fc.constantFrom(0.05, 0.5), real(0.05, 5.0)))
-    .map(([pairs, ramp]) => ({
-      kind: "depth", sel, lows: pairs.map((p) => p[0]), highs: pairs.map((p) => p[1]), transition, ramp,
-    }));
-});
+const commands = (n: number): fc.Arbitrary<Command> =>
+  fc
+    .tuple(
+      fc
+        .uniqueArray(fc.integer({ min: 0, max: n - 1 }), { minLength: 1, maxLength: n })
+        .map((s) => [...s].sort((a, b) => a - b)),
+      fc.constantFrom<Transition>(AT_CYCLE_END, IMMEDIATE),
+      fc.boolean(),
+    )
+    .chain(([sel, transition, rate]): fc.Arbitrary<Command> => {
+      if (rate) {
+        return fc
+          .array(real(1.0, 120.0), { minLength: sel.length, maxLength: sel.length })
+          .map((rates) => ({ kind: "rate", sel, rates, transition }));
+      }
+      return fc
+        .tuple(depthPairs(sel.length), fc.oneof(fc.constantFrom(0.05, 0.5), real(0.05, 5.0)))
+        .map(([pairs, ramp]) => ({
+          kind: "depth",
+          sel,
+          lows: pairs.map((p) => p[0]),
+          highs: pairs.map((p) => p[1]),
+          transition,
+          ramp,
+        }));
+    });
 
 interface Scenario {
   pattern: Pattern;
@@ -194,53 +277,91 @@ interface Scenario {
   steps: [number, Command | null][];
 }
 
-const scenarios = (phased: boolean): fc.Arbitrary<Scenario> => fc.integer({ min: 1, max: 4 }).chain((n) => fc.record({
-  cycle: cycles,
-  irregularity: fc.oneof(fc.constant(0.0), real(0.0, 0.5)),
-  layerBalance: fc.option(fraction, { nil: null }),
-  patternBalance: fc.option(fraction, { nil: null }),
-  rates: fc.array(real(1.0, 120.0), { minLength: n, maxLength: n }),
-  depths: depthPairs(n),
-  seeds: fc.array(fc.nat({ max: 0xffffffff }), { minLength: n, maxLength: n }),
-  phases: phased ? fc.array(real(0.0, 0.999), { minLength: n, maxLength: n }) : fc.constant(null),
-  balance: fraction,
-  steps: fc.array(fc.tuple(fc.oneof(real(0.0, 0.5), real(0.0, 30.0), fc.constant(0.0)),
-    fc.option(commands(n), { nil: null })), { minLength: 1, maxLength: 40 }),
-}).map((r): Scenario => ({
-  pattern: patternOf(r.cycle, { irregularity: r.irregularity, layerBalance: r.layerBalance, balance: r.patternBalance }),
-  n, rates: r.rates, depths: r.depths, seeds: r.seeds, phases: r.phases, balance: r.balance, steps: r.steps,
-})));
+const scenarios = (phased: boolean): fc.Arbitrary<Scenario> =>
+  fc.integer({ min: 1, max: 4 }).chain((n) =>
+    fc
+      .record({
+        cycle: cycles,
+        irregularity: fc.oneof(fc.constant(0.0), real(0.0, 0.5)),
+        layerBalance: fc.option(fraction, { nil: null }),
+        patternBalance: fc.option(fraction, { nil: null }),
+        rates: fc.array(real(1.0, 120.0), { minLength: n, maxLength: n }),
+        depths: depthPairs(n),
+        seeds: fc.array(fc.nat({ max: 0xffffffff }), { minLength: n, maxLength: n }),
+        phases: phased ? fc.array(real(0.0, 0.999), { minLength: n, maxLength: n }) : fc.constant(null),
+        balance: fraction,
+        steps: fc.array(
+          fc.tuple(
+            fc.oneof(real(0.0, 0.5), real(0.0, 30.0), fc.constant(0.0)),
+            fc.option(commands(n), { nil: null }),
+          ),
+          { minLength: 1, maxLength: 40 },
+        ),
+      })
+      .map((r): Scenario => ({
+        pattern: patternOf(r.cycle, {
+          irregularity: r.irregularity,
+          layerBalance: r.layerBalance,
+          balance: r.patternBalance,
+        }),
+        n,
+        rates: r.rates,
+        depths: r.depths,
+        seeds: r.seeds,
+        phases: r.phases,
+        balance: r.balance,
+        steps: r.steps,
+      })),
+  );
 
 // ----- equality with Breathers --------------------------------------------------------------
 
 describe("a batch equals as many Breathers", () => {
   it("over random layers, rates, depths, seeds, commands and step sizes", () => {
-    fc.assert(fc.property(scenarios(false), (s) => {
-      const [batch, breathers] = twins(s.pattern, s.n, s.rates, s.depths, s.seeds, null, s.balance);
-      assertSame(batch, breathers);
-      for (const [dt, command] of s.steps) {
-        if (command !== null) {
-          commandBoth(batch, breathers, command);
-          assertSame(batch, breathers);
-        }
-        stepBoth(batch, breathers, dt);
+    fc.assert(
+      fc.property(scenarios(false), (s) => {
+        const [batch, breathers] = twins(s.pattern, s.n, s.rates, s.depths, s.seeds, null, s.balance);
         assertSame(batch, breathers);
-        expect(differences("rates", batch.rates, breathers.map((b) => b.state().layers[0].rate))).toEqual([]);
-        expect(differences("depths", batch.depths(), breathers.flatMap((b) => b.state().layers[0].depth))).toEqual([]);
-      }
-    }), { numRuns: 150 });
+        for (const [dt, command] of s.steps) {
+          if (command !== null) {
+            commandBoth(batch, breathers, command);
+            assertSame(batch, breathers);
+          }
+          stepBoth(batch, breathers, dt);
+          assertSame(batch, breathers);
+          expect(
+            differences(
+              "rates",
+              batch.rates,
+              breathers.map((b) => b.state().layers[0].rate),
+            ),
+          ).toEqual([]);
+          expect(
+            differences(
+              "depths",
+              batch.depths(),
+              breathers.flatMap((b) => b.state().layers[0].depth),
+            ),
+          ).toEqual([]);
+        }
+      }),
+      { numRuns: 150 },
+    );
   });
 
   it("started at their phases", () => {
-    fc.assert(fc.property(scenarios(true), (s) => {
-      const [batch, breathers] = twins(s.pattern, s.n, s.rates, s.depths, s.seeds, s.phases, s.balance);
-      assertSame(batch, breathers);
-      for (const [dt, command] of s.steps) {
-        if (command !== null) commandBoth(batch, breathers, command);
-        stepBoth(batch, breathers, dt);
+    fc.assert(
+      fc.property(scenarios(true), (s) => {
+        const [batch, breathers] = twins(s.pattern, s.n, s.rates, s.depths, s.seeds, s.phases, s.balance);
         assertSame(batch, breathers);
-      }
-    }), { numRuns: 80 });
+        for (const [dt, command] of s.steps) {
+          if (command !== null) commandBoth(batch, breathers, command);
+          stepBoth(batch, breathers, dt);
+          assertSame(batch, breathers);
+        }
+      }),
+      { numRuns: 80 },
+    );
   });
 
   for (const kind of BATCH_KINDS) {
@@ -260,24 +381,44 @@ describe("a batch equals as many Breathers", () => {
           const dt = [1 / 60, 1 / 30, 0.0, r(0, 0.2), r(0, 3)][Math.floor(r(0, 5))];
           if (step % 150 === 75) {
             const sel = range(n, 0, 2);
-            commandBoth(batch, breathers, { kind: "rate", sel, rates: sel.map(() => r(2, 100)), transition: IMMEDIATE });
+            commandBoth(batch, breathers, {
+              kind: "rate",
+              sel,
+              rates: sel.map(() => r(2, 100)),
+              transition: IMMEDIATE,
+            });
           }
           if (step % 150 === 100) {
             const sel = range(n, 1, 3);
-            commandBoth(batch, breathers, { kind: "rate", sel, rates: sel.map(() => r(2, 100)), transition: AT_CYCLE_END });
+            commandBoth(batch, breathers, {
+              kind: "rate",
+              sel,
+              rates: sel.map(() => r(2, 100)),
+              transition: AT_CYCLE_END,
+            });
           }
           if (step % 200 === 30) {
             const sel = range(n);
             const lows = sel.map(() => r(0.0, 0.3));
             commandBoth(batch, breathers, {
-              kind: "depth", sel, lows, highs: lows.map((x) => x + 0.3), transition: IMMEDIATE, ramp: 0.8,
+              kind: "depth",
+              sel,
+              lows,
+              highs: lows.map((x) => x + 0.3),
+              transition: IMMEDIATE,
+              ramp: 0.8,
             });
           }
           if (step % 200 === 130) {
             const sel = range(n, 0, 4);
             const lows = sel.map(() => r(0.0, 0.3));
             commandBoth(batch, breathers, {
-              kind: "depth", sel, lows, highs: lows.map((x) => x + 0.1), transition: AT_CYCLE_END, ramp: 0.5,
+              kind: "depth",
+              sel,
+              lows,
+              highs: lows.map((x) => x + 0.1),
+              transition: AT_CYCLE_END,
+              ramp: 0.5,
             });
           }
           stepBoth(batch, breathers, dt);
@@ -289,7 +430,8 @@ describe("a batch equals as many Breathers", () => {
   }
 
   for (const kind of ["keyframe", "spline"]) {
-    for (const knots of [2, 3, 4, 10, 11, 66, 90]) { // every interval seek: none, one compare, counting (≤ 8 inner knots), the cached walk
+    for (const knots of [2, 3, 4, 10, 11, 66, 90]) {
+      // every interval seek: none, one compare, counting (≤ 8 inner knots), the cached walk
       it(`${kind} of ${knots} knots`, () => {
         const r = rng(knots);
         const inner = new Set<number>();
@@ -298,12 +440,24 @@ describe("a batch equals as many Breathers", () => {
         const frames = times.map((time) => ({ time, volume: r() }));
         const pattern = patternOf({ kind, keyframes: frames }, { irregularity: 0.2 });
         const n = 5;
-        const [batch, breathers] = twins(pattern, n, range(n).map(() => r(20, 60)), range(n).map((): Pair => [0.1, 0.6]), range(n));
+        const [batch, breathers] = twins(
+          pattern,
+          n,
+          range(n).map(() => r(20, 60)),
+          range(n).map((): Pair => [0.1, 0.6]),
+          range(n),
+        );
         for (let i = 0; i < 400; i++) {
           stepBoth(batch, breathers, r(0, 0.1));
           assertSame(batch, breathers);
-          if (i === 200) { // backwards in the cycle (a new run), then forwards again
-            commandBoth(batch, breathers, { kind: "rate", sel: [0, 2], rates: [7, 110], transition: IMMEDIATE });
+          if (i === 200) {
+            // backwards in the cycle (a new run), then forwards again
+            commandBoth(batch, breathers, {
+              kind: "rate",
+              sel: [0, 2],
+              rates: [7, 110],
+              transition: IMMEDIATE,
+            });
           }
         }
       });
@@ -312,7 +466,19 @@ describe("a batch equals as many Breathers", () => {
 
   it("a layer balance wins from the start, like a Breather's", () => {
     const pattern = patternOf(cycleOf("sine"), { layerBalance: 0.2, balance: 0.7 });
-    const [batch, breathers] = twins(pattern, 3, [15, 20, 30], [[0.05, 0.25], [0.05, 0.25], [0.05, 0.25]], [0, 1, 2], null, 0.9);
+    const [batch, breathers] = twins(
+      pattern,
+      3,
+      [15, 20, 30],
+      [
+        [0.05, 0.25],
+        [0.05, 0.25],
+        [0.05, 0.25],
+      ],
+      [0, 1, 2],
+      null,
+      0.9,
+    );
     for (let i = 0; i < 90; i++) {
       expect([...batch.balance()]).toEqual(breathers.map((b) => b.balance()));
       assertSame(batch, breathers);
@@ -327,17 +493,44 @@ describe("a batch equals as many Breathers", () => {
     const v = batch.volume();
     expect([...batch.weights()]).toEqual([0, v[0], v[1], v[1], v[2], 0]);
     expect([...batch.balance()]).toEqual([0.0, 0.5, 1.0]);
-    const other = new BreatherBatch(patternOf(cycleOf("linear"), { balance: 0.25 }), 2, { balance: [0.0, 1.0] });
+    const other = new BreatherBatch(patternOf(cycleOf("linear"), { balance: 0.25 }), 2, {
+      balance: [0.0, 1.0],
+    });
     expect([...other.balance()]).toEqual([0.25, 0.25]);
   });
 
   it("an at_cycle_end depth given during a glide jumps there at the cycle end, as a Breather's", () => {
     const pattern = patternOf(cycleOf("sine"), { rate: 30 });
-    const [batch, breathers] = twins(pattern, 3, [30, 30, 20], [[0.05, 0.25], [0.05, 0.25], [0.1, 0.3]], [0, 0, 0], [0, 0.5, 0.2]);
+    const [batch, breathers] = twins(
+      pattern,
+      3,
+      [30, 30, 20],
+      [
+        [0.05, 0.25],
+        [0.05, 0.25],
+        [0.1, 0.3],
+      ],
+      [0, 0, 0],
+      [0, 0.5, 0.2],
+    );
     stepBoth(batch, breathers, 0.5);
-    commandBoth(batch, breathers, { kind: "depth", sel: [0, 1, 2], lows: [0.3, 0.3, 0.3], highs: [0.9, 0.9, 0.9], transition: IMMEDIATE, ramp: 5 });
+    commandBoth(batch, breathers, {
+      kind: "depth",
+      sel: [0, 1, 2],
+      lows: [0.3, 0.3, 0.3],
+      highs: [0.9, 0.9, 0.9],
+      transition: IMMEDIATE,
+      ramp: 5,
+    });
     stepBoth(batch, breathers, 0.5);
-    commandBoth(batch, breathers, { kind: "depth", sel: [0, 1], lows: [0.0, 0.0], highs: [0.2, 0.2], transition: AT_CYCLE_END, ramp: 0.5 });
+    commandBoth(batch, breathers, {
+      kind: "depth",
+      sel: [0, 1],
+      lows: [0.0, 0.0],
+      highs: [0.2, 0.2],
+      transition: AT_CYCLE_END,
+      ramp: 0.5,
+    });
     for (let i = 0; i < 400; i++) {
       stepBoth(batch, breathers, 1 / 60);
       assertSame(batch, breathers);
@@ -347,7 +540,16 @@ describe("a batch equals as many Breathers", () => {
 
   it("a boundary less than 1e-10 s ahead counts as reached (240 steps of 1/60 reach 3.9999999999999907)", () => {
     const pattern = affect("neutral");
-    const [batch, breathers] = twins(pattern, 2, [15, 15], [[0.05, 0.25], [0.05, 0.25]], [0, 0]);
+    const [batch, breathers] = twins(
+      pattern,
+      2,
+      [15, 15],
+      [
+        [0.05, 0.25],
+        [0.05, 0.25],
+      ],
+      [0, 0],
+    );
     for (let i = 0; i < 240; i++) stepBoth(batch, breathers, 1 / 60);
     expect(batch.time).toBe(3.9999999999999907);
     batch.setRate(60); // the run that started at 4 s is under way: this waits for its end, at 8 s
@@ -375,7 +577,12 @@ interface VectorCase {
   description: string;
   input: { pattern: unknown; seed?: number; balance?: number };
   steps: VectorStep[];
-  expect: { label: string; time: number; volume: number; weights: { breathChest: number; breathBelly: number } }[];
+  expect: {
+    label: string;
+    time: number;
+    volume: number;
+    weights: { breathChest: number; breathBelly: number };
+  }[];
 }
 
 const VECTORS = fileURLToPath(new URL("../../spec/vectors/", import.meta.url));
@@ -392,8 +599,16 @@ function walk(dir: string): string[] {
 
 /** The case's pattern when a batch can play the case (one looping relative breathing layer; only updates, samples, set_rate and set_depth; no refused step), else null. */
 function inScope(c: VectorCase): Pattern | null {
-  if (!c.steps.every((s) => s.error === undefined &&
-    (s.update !== undefined || s.sample !== undefined || s.command === "set_rate" || s.command === "set_depth"))) {
+  if (
+    !c.steps.every(
+      (s) =>
+        s.error === undefined &&
+        (s.update !== undefined ||
+          s.sample !== undefined ||
+          s.command === "set_rate" ||
+          s.command === "set_depth"),
+    )
+  ) {
     return null;
   }
   const pattern = loadPattern(c.input.pattern, LIB);
@@ -414,12 +629,19 @@ function playBoth(c: VectorCase, pattern: Pattern, tolerance: number): string[] 
     { rate: layer.rate, depth: [lo, hi] as Pair, seed, phase: 0.0 },
     { rate: layer.rate, depth: [lo, hi] as Pair, seed: (seed + 1) >>> 0, phase: 0.37 },
     { rate: layer.rate, depth: [lo, hi] as Pair, seed: (seed + 2) >>> 0, phase: 0.81 },
-    { rate: Math.min(120, layer.rate * 1.3), depth: (flat ? [lo, hi] : [lo / 2, (hi + 1) / 2]) as Pair,
-      seed: (seed + 3) >>> 0, phase: 0.5 },
+    {
+      rate: Math.min(120, layer.rate * 1.3),
+      depth: (flat ? [lo, hi] : [lo / 2, (hi + 1) / 2]) as Pair,
+      seed: (seed + 3) >>> 0,
+      phase: 0.5,
+    },
   ];
   const batch = new BreatherBatch(pattern, copies.length, {
-    rates: copies.map((x) => x.rate), depths: flat ? null : copies.map((x) => x.depth), seeds: copies.map((x) => x.seed),
-    phases: copies.map((x) => x.phase), balance,
+    rates: copies.map((x) => x.rate),
+    depths: flat ? null : copies.map((x) => x.depth),
+    seeds: copies.map((x) => x.seed),
+    phases: copies.map((x) => x.phase),
+    balance,
   });
   const breathers = copies.map((x) => twinOf(pattern, x.rate, x.depth, x.seed, x.phase, balance));
   const out: string[] = [];
@@ -430,7 +652,13 @@ function playBoth(c: VectorCase, pattern: Pattern, tolerance: number): string[] 
       for (let k = 0; k < (step.count ?? 1); k++) for (const dt of dts) stepBoth(batch, breathers, dt);
     } else if (step.sample !== undefined) {
       const at = `sample ${sample} (${JSON.stringify(step.sample)})`;
-      out.push(...differences(`${at} volume`, batch.volume(), breathers.map((b) => b.volume())));
+      out.push(
+        ...differences(
+          `${at} volume`,
+          batch.volume(),
+          breathers.map((b) => b.volume()),
+        ),
+      );
       const w = batch.weights();
       out.push(...differences(`${at} weights`, w, weightsOf(breathers)));
       const want = c.expect[sample];
@@ -440,8 +668,14 @@ function playBoth(c: VectorCase, pattern: Pattern, tolerance: number): string[] 
         continue;
       }
       const tol = Math.min(tolerance, TOL);
-      out.push(...differences(`${at} vs expected: time, volume, weights`, [batch.time, batch.volume()[0], w[0], w[1]],
-        [want.time, want.volume, want.weights.breathChest, want.weights.breathBelly], tol));
+      out.push(
+        ...differences(
+          `${at} vs expected: time, volume, weights`,
+          [batch.time, batch.volume()[0], w[0], w[1]],
+          [want.time, want.volume, want.weights.breathChest, want.weights.breathBelly],
+          tol,
+        ),
+      );
     } else {
       const transition = step["transition"] as Transition | undefined;
       if (step.command === "set_rate") {
@@ -474,7 +708,8 @@ describe("spec/vectors in the batch's scope, played by a batch of 4 copies and b
   it("covers the in-scope cases (54 when written: cycles, time, params, boundaries, irregularity, presets)", () => {
     expect(inScopeCases.length).toBeGreaterThanOrEqual(50);
     const areas = new Set(inScopeCases.map(([rel]) => rel.split("/")[0]));
-    for (const area of ["cycles", "time", "params", "boundaries", "irregularity", "presets"]) expect(areas).toContain(area);
+    for (const area of ["cycles", "time", "params", "boundaries", "irregularity", "presets"])
+      expect(areas).toContain(area);
     expect(inScopeCases.some(([, c]) => c.steps.some((s) => s.command === "set_rate"))).toBe(true);
     expect(inScopeCases.some(([, c]) => c.steps.some((s) => s.command === "set_depth"))).toBe(true);
   });
@@ -492,52 +727,89 @@ describe("BreatherBatch on its own", () => {
     const phases = [0.0, 0.1, 0.25, 0.5, 0.75, 0.9];
     for (const kind of BATCH_KINDS) {
       const cycle = patternOf(cycleOf(kind)).layers[0].cycle;
-      const batch = new BreatherBatch(patternOf(cycleOf(kind)), phases.length, { depths: [0.1, 0.5], phases });
-      expect(differences(kind, batch.volume(), phases.map((p) => 0.1 + 0.4 * cycle.value(p)), 1e-12)).toEqual([]);
+      const batch = new BreatherBatch(patternOf(cycleOf(kind)), phases.length, {
+        depths: [0.1, 0.5],
+        phases,
+      });
+      expect(
+        differences(
+          kind,
+          batch.volume(),
+          phases.map((p) => 0.1 + 0.4 * cycle.value(p)),
+          1e-12,
+        ),
+      ).toEqual([]);
     }
   });
 
   it("is frame-rate independent", () => {
-    fc.assert(fc.property(scenarios(true), fc.array(real(0.0, 1.0), { minLength: 64, maxLength: 64 }), (s, fractions) => {
-      const make = () => new BreatherBatch(s.pattern, s.n, {
-        rates: s.rates, depths: s.depths, seeds: s.seeds, phases: s.phases, balance: s.balance,
-      });
-      const coarse = make();
-      const fine = make();
-      let f = 0;
-      for (const [dt, command] of s.steps) {
-        if (command !== null) {
-          commandOne(coarse, command);
-          commandOne(fine, command);
-        }
-        coarse.update(dt);
-        while (coarse.time - fine.time > 1e-3) { // many small random steps to the same time
-          fine.update(fractions[f++ % fractions.length] * Math.min(0.25, coarse.time - fine.time));
-        }
-        fine.update(Math.max(0.0, coarse.time - fine.time));
-        expect(Math.abs(fine.time - coarse.time)).toBeLessThanOrEqual(1e-12);
-        expect(differences("volume", fine.volume(), coarse.volume())).toEqual([]);
-        expect(differences("weights", fine.weights(), coarse.weights())).toEqual([]);
-      }
-    }), { numRuns: 60 });
+    fc.assert(
+      fc.property(
+        scenarios(true),
+        fc.array(real(0.0, 1.0), { minLength: 64, maxLength: 64 }),
+        (s, fractions) => {
+          const make = () =>
+            new BreatherBatch(s.pattern, s.n, {
+              rates: s.rates,
+              depths: s.depths,
+              seeds: s.seeds,
+              phases: s.phases,
+              balance: s.balance,
+            });
+          const coarse = make();
+          const fine = make();
+          let f = 0;
+          for (const [dt, command] of s.steps) {
+            if (command !== null) {
+              commandOne(coarse, command);
+              commandOne(fine, command);
+            }
+            coarse.update(dt);
+            while (coarse.time - fine.time > 1e-3) {
+              // many small random steps to the same time
+              fine.update(fractions[f++ % fractions.length] * Math.min(0.25, coarse.time - fine.time));
+            }
+            fine.update(Math.max(0.0, coarse.time - fine.time));
+            expect(Math.abs(fine.time - coarse.time)).toBeLessThanOrEqual(1e-12);
+            expect(differences("volume", fine.volume(), coarse.volume())).toEqual([]);
+            expect(differences("weights", fine.weights(), coarse.weights())).toEqual([]);
+          }
+        },
+      ),
+      { numRuns: 60 },
+    );
   });
 
   it("one long step wraps many cycles exactly", () => {
     const pattern = patternOf(cycleOf("spline", 0.3, 0.1), { irregularity: 0.4 });
     const rates = [120.0, 60.0, 7.0, 1.0];
-    const depths: Pair[] = [[0.05, 0.25], [0.05, 0.25], [0.05, 0.25], [0.05, 0.25]];
+    const depths: Pair[] = [
+      [0.05, 0.25],
+      [0.05, 0.25],
+      [0.05, 0.25],
+      [0.05, 0.25],
+    ];
     const [steps, breathers] = twins(pattern, 4, rates, depths, [0, 1, 2, 3]);
     for (let i = 0; i < 6000; i++) stepBoth(steps, breathers, 1 / 60);
     const jump = new BreatherBatch(pattern, 4, { rates, depths, seeds: [0, 1, 2, 3] });
     jump.update(steps.time); // about 200 cycle ends for the first breather in one update
     expect(jump.time).toBe(steps.time);
     expect(steps.time).toBe(breathers[0].time);
-    expect(differences("vs breathers", jump.volume(), breathers.map((b) => b.volume()))).toEqual([]);
+    expect(
+      differences(
+        "vs breathers",
+        jump.volume(),
+        breathers.map((b) => b.volume()),
+      ),
+    ).toEqual([]);
     expect(differences("vs steps", jump.volume(), steps.volume())).toEqual([]);
   });
 
   it("reads are pure", () => {
-    const batch = new BreatherBatch(patternOf(cycleOf("spline")), 5, { rates: linspace(10, 50, 5), seeds: range(5) });
+    const batch = new BreatherBatch(patternOf(cycleOf("spline")), 5, {
+      rates: linspace(10, 50, 5),
+      seeds: range(5),
+    });
     batch.update(0.7);
     batch.setDepth(0.2, 0.6, IMMEDIATE);
     batch.update(0.1);
@@ -588,12 +860,20 @@ describe("BreatherBatch on its own", () => {
     const phases = linspace(0, 0.8, n);
     const balances = linspace(0, 1, n);
     const batch = new BreatherBatch(pattern, n, { rates, depths, seeds, phases, balance: balances });
-    const breathers = range(n).map((i) => twinOf(pattern, rates[i], depths[i], seeds[i], phases[i], balances[i]));
+    const breathers = range(n).map((i) =>
+      twinOf(pattern, rates[i], depths[i], seeds[i], phases[i], balances[i]),
+    );
     const w32 = new Float32Array(2 * n);
     for (let f = 0; f < 600; f++) {
       if (f % 100 === 10) {
-        commandBoth(batch, breathers, { kind: "depth", sel: [0, 2, 5], lows: [0.1, 0.2, 0.0], highs: [0.5, 0.7, 0.9],
-          transition: IMMEDIATE, ramp: 1.5 + f / 300 });
+        commandBoth(batch, breathers, {
+          kind: "depth",
+          sel: [0, 2, 5],
+          lows: [0.1, 0.2, 0.0],
+          highs: [0.5, 0.7, 0.9],
+          transition: IMMEDIATE,
+          ramp: 1.5 + f / 300,
+        });
       }
       stepBoth(batch, breathers, 1 / 60);
       assertSame(batch, breathers);
@@ -615,7 +895,8 @@ describe("BreatherBatch on its own", () => {
 
   it("an immediate rate keeps the volume, and where selects", () => {
     const batch = new BreatherBatch(patternOf(cycleOf("sine", 0.5, 0.5)), 6, {
-      rates: linspace(8, 40, 6), phases: linspace(0, 0.9, 6),
+      rates: linspace(8, 40, 6),
+      phases: linspace(0, 0.9, 6),
     });
     batch.update(0.9);
     const before = batch.volume();
@@ -637,7 +918,10 @@ describe("BreatherBatch on its own", () => {
   });
 
   it("weights go into a caller's Float32Array or Float64Array, breather after breather, without allocating", () => {
-    const batch = new BreatherBatch(affect("neutral"), 3, { balance: [0.2, 0.5, 0.9], phases: [0, 0.3, 0.6] });
+    const batch = new BreatherBatch(affect("neutral"), 3, {
+      balance: [0.2, 0.5, 0.9],
+      phases: [0, 0.3, 0.6],
+    });
     batch.update(0.5);
     const v = batch.volume();
     const f32 = new Float32Array(6);
@@ -656,9 +940,11 @@ describe("BreatherBatch on its own", () => {
     expect(batch.volume(vol)).toBe(vol);
     expect([...vol]).toEqual([...v].map(Math.fround));
     expect(() => batch.weights(new Float32Array(5))).toThrow(
-      "weights: out must be a Float32Array or Float64Array of at least 6 elements (2 per breather), not one of 5");
+      "weights: out must be a Float32Array or Float64Array of at least 6 elements (2 per breather), not one of 5",
+    );
     expect(() => batch.volume([0, 0, 0] as unknown as Float64Array)).toThrow(
-      "volume: out must be a Float32Array or Float64Array of at least 3 elements (1 per breather), not list");
+      "volume: out must be a Float32Array or Float64Array of at least 3 elements (1 per breather), not list",
+    );
   });
 });
 
@@ -669,7 +955,10 @@ const LINEAR = patternOf(cycleOf("linear"));
 describe("bad input", () => {
   const constructorCases: [Raw, string][] = [
     [{ rates: [15, 20] }, "rates: an array of shape (2,) is not a number or an array of shape (3,)"],
-    [{ rates: [[15], [20], [30]] }, "rates: an array of shape (3, 1) is not a number or an array of shape (3,)"],
+    [
+      { rates: [[15], [20], [30]] },
+      "rates: an array of shape (3, 1) is not a number or an array of shape (3,)",
+    ],
     [{ rates: [15, NaN, 20] }, "rates[1]: NaN is not a finite number"],
     [{ rates: Infinity }, "rates: Infinity is not a finite number"],
     [{ rates: [15, 20, 121] }, "rates[2]: 121 is outside [1, 120] breaths/min"],
@@ -683,20 +972,65 @@ describe("bad input", () => {
     [{ rates: [true, false, true] }, "rates: an array of bool is not a number or an array of 3 numbers"],
     [{ rates: [[15], [20, 25], 30] }, "rates: an array of object is not a number or an array of 3 numbers"], // ragged: numpy's own ValueError
     [{ depths: [0.3, 0.2] }, "depths: [0.3, 0.2] must rise (low < high)"],
-    [{ depths: [[0.1, 0.2], [0.2, 0.2], [0.1, 0.3]] }, "depths[1]: [0.2, 0.2] must rise (low < high)"],
-    [{ depths: [[0.1, 0.2], [0.2, 1.2], [0.1, 0.3]] }, "depths[1][1]: 1.2 is outside [0, 1]"],
-    [{ depths: [[0.1, 0.2], [0.2, 0.3], [NaN, 0.3]] }, "depths[2][0]: NaN is not a finite number"],
+    [
+      {
+        depths: [
+          [0.1, 0.2],
+          [0.2, 0.2],
+          [0.1, 0.3],
+        ],
+      },
+      "depths[1]: [0.2, 0.2] must rise (low < high)",
+    ],
+    [
+      {
+        depths: [
+          [0.1, 0.2],
+          [0.2, 1.2],
+          [0.1, 0.3],
+        ],
+      },
+      "depths[1][1]: 1.2 is outside [0, 1]",
+    ],
+    [
+      {
+        depths: [
+          [0.1, 0.2],
+          [0.2, 0.3],
+          [NaN, 0.3],
+        ],
+      },
+      "depths[2][0]: NaN is not a finite number",
+    ],
     [{ depths: [0.1, 0.2, 0.3] }, "depths: an array of shape (3,) is not a pair (lo, hi) or of shape (3, 2)"],
-    [{ depths: [[0, 0, 0], [0, 0, 0], [0, 0, 0]] }, "depths: an array of shape (3, 3) is not a pair (lo, hi) or of shape (3, 2)"],
+    [
+      {
+        depths: [
+          [0, 0, 0],
+          [0, 0, 0],
+          [0, 0, 0],
+        ],
+      },
+      "depths: an array of shape (3, 3) is not a pair (lo, hi) or of shape (3, 2)",
+    ],
     [{ depths: "deep" }, 'depths: expected a pair (lo, hi) or an array of shape (3, 2), not "deep"'],
     [{ depths: 0.5 }, "depths: an array of shape () is not a pair (lo, hi) or of shape (3, 2)"],
     [{ depths: [0.5, 1.5] }, "depths[1]: 1.5 is outside [0, 1]"],
-    [{ depths: ["a", "b"] }, "depths: expected a pair (lo, hi) or an array of shape (3, 2), not an array of <U1"],
+    [
+      { depths: ["a", "b"] },
+      "depths: expected a pair (lo, hi) or an array of shape (3, 2), not an array of <U1",
+    ],
     [{ seeds: -1 }, "seeds: -1 is not an integer in [0, 4294967295]"],
     [{ seeds: 2 ** 32 }, "seeds: 4294967296 is not an integer in [0, 4294967295]"],
     [{ seeds: [0, 1, 2 ** 40] }, "seeds[2]: 1099511627776 is not an integer in [0, 4294967295]"],
-    [{ seeds: [0, 1.5, 2] }, "seeds: an array of float64 is not an integer in [0, 4294967295] or an array of 3 of them"],
-    [{ seeds: Float64Array.of(0, 1, 2) }, "seeds: an array of float64 is not an integer in [0, 4294967295] or an array of 3 of them"],
+    [
+      { seeds: [0, 1.5, 2] },
+      "seeds: an array of float64 is not an integer in [0, 4294967295] or an array of 3 of them",
+    ],
+    [
+      { seeds: Float64Array.of(0, 1, 2) },
+      "seeds: an array of float64 is not an integer in [0, 4294967295] or an array of 3 of them",
+    ],
     [{ seeds: [0, 1] }, "seeds: an array of shape (2,) is not an integer or an array of shape (3,)"],
     [{ seeds: 1.5 }, "seeds: 1.5 is not an integer in [0, 4294967295] or an array of 3 of them"],
     [{ seeds: true }, "seeds: true is not an integer in [0, 4294967295] or an array of 3 of them"],
@@ -721,10 +1055,20 @@ describe("bad input", () => {
     });
   }
 
-  const badN: [unknown, string][] = [[0, "0"], [-2, "-2"], [2.5, "2.5"], [true, "true"], ["3", "str"], [null, "NoneType"], [[3], "list"]];
+  const badN: [unknown, string][] = [
+    [0, "0"],
+    [-2, "-2"],
+    [2.5, "2.5"],
+    [true, "true"],
+    ["3", "str"],
+    [null, "NoneType"],
+    [[3], "list"],
+  ];
   for (const [n, what] of badN) {
     it(`n = ${JSON.stringify(n)} is refused`, () => {
-      expect(() => new BreatherBatch(LINEAR, n as number)).toThrow(new CommandError(`n: ${what} is not a whole number ≥ 1`));
+      expect(() => new BreatherBatch(LINEAR, n as number)).toThrow(
+        new CommandError(`n: ${what} is not a whole number ≥ 1`),
+      );
     });
   }
 
@@ -739,20 +1083,42 @@ describe("bad input", () => {
       expect(caught).toBeInstanceOf(type);
       expect((caught as Error).message).toBe(message);
     };
-    refuse(affect("pain"), PatternError,
-      'layers: BreatherBatch plays one looping layer; "pain" has 2 layers (use Breather for layer stacks)');
-    refuse(affect("relief"), PatternError,
-      'layers: BreatherBatch plays one looping layer; "relief" has 2 layers (use Breather for layer stacks)');
-    refuse(new Pattern([new Layer(Cycle.hold(2.0), { repeat: INFINITE })]), PatternError,
-      'layers[0].cycle.kind: "hold" is not one of linear, sine, keyframe, spline (BreatherBatch plays breathing cycles; use Breather for holds)');
-    refuse(patternOf({
-      kind: "keyframe", domain: "absolute",
-      keyframes: [{ time: 0, volume: 0.1 }, { time: 2, volume: 0.3 }, { time: 4, volume: 0.1 }],
-    }), PatternError,
-    'layers[0].cycle.domain: "absolute" is not "relative" (a BreatherBatch sets each breather\'s period from its rate)');
+    refuse(
+      affect("pain"),
+      PatternError,
+      'layers: BreatherBatch plays one looping layer; "pain" has 2 layers (use Breather for layer stacks)',
+    );
+    refuse(
+      affect("relief"),
+      PatternError,
+      'layers: BreatherBatch plays one looping layer; "relief" has 2 layers (use Breather for layer stacks)',
+    );
+    refuse(
+      new Pattern([new Layer(Cycle.hold(2.0), { repeat: INFINITE })]),
+      PatternError,
+      'layers[0].cycle.kind: "hold" is not one of linear, sine, keyframe, spline (BreatherBatch plays breathing cycles; use Breather for holds)',
+    );
+    refuse(
+      patternOf({
+        kind: "keyframe",
+        domain: "absolute",
+        keyframes: [
+          { time: 0, volume: 0.1 },
+          { time: 2, volume: 0.3 },
+          { time: 4, volume: 0.1 },
+        ],
+      }),
+      PatternError,
+      'layers[0].cycle.domain: "absolute" is not "relative" (a BreatherBatch sets each breather\'s period from its rate)',
+    );
     expect(() => new Pattern([new Layer(Cycle.periodic("sine"), { repeat: 3 })])).toThrow(
-      "layers[0].repeat: 3 ends the pattern: the last layer must repeat forever"); // not even a Pattern
-    refuse(new Layer(Cycle.periodic("sine"), { repeat: 3 }), CommandError, "pattern: expected a Pattern, not Layer");
+      "layers[0].repeat: 3 ends the pattern: the last layer must repeat forever",
+    ); // not even a Pattern
+    refuse(
+      new Layer(Cycle.periodic("sine"), { repeat: 3 }),
+      CommandError,
+      "pattern: expected a Pattern, not Layer",
+    );
     refuse({}, CommandError, "pattern: expected a Pattern, not dict");
   });
 
@@ -760,36 +1126,117 @@ describe("bad input", () => {
     ["update(-1)", (b) => b.update(-1.0), "dt: -1 is not a finite number of seconds ≥ 0"],
     ["update(NaN)", (b) => b.update(NaN), "dt: NaN is not a finite number of seconds ≥ 0"],
     ["update(Infinity)", (b) => b.update(Infinity), "dt: Infinity is not a finite number of seconds ≥ 0"],
-    ['update("1")', (b) => b.update("1" as unknown as number), "dt: str is not a finite number of seconds ≥ 0"],
-    ["update(true)", (b) => b.update(true as unknown as number), "dt: true is not a finite number of seconds ≥ 0"],
-    ["update(null)", (b) => b.update(null as unknown as number), "dt: NoneType is not a finite number of seconds ≥ 0"],
+    [
+      'update("1")',
+      (b) => b.update("1" as unknown as number),
+      "dt: str is not a finite number of seconds ≥ 0",
+    ],
+    [
+      "update(true)",
+      (b) => b.update(true as unknown as number),
+      "dt: true is not a finite number of seconds ≥ 0",
+    ],
+    [
+      "update(null)",
+      (b) => b.update(null as unknown as number),
+      "dt: NoneType is not a finite number of seconds ≥ 0",
+    ],
     ["setRate(200)", (b) => b.setRate(200), "rates: 200 is outside [1, 120] breaths/min"],
-    ["setRate([20, NaN, 20, 20], immediate)", (b) => b.setRate([20, NaN, 20, 20], IMMEDIATE), "rates[1]: NaN is not a finite number"],
-    ["setRate([20, 30])", (b) => b.setRate([20, 30]), "rates: an array of shape (2,) is not a number or an array of shape (4,)"],
-    ["setRate([20, 30, 40], where [0, 1])", (b) => b.setRate([20, 30, 40], undefined, { where: [0, 1] }),
-      "rates: an array of shape (3,) is not a number or an array of shape (2,)"],
-    ['setRate(20, "later")', (b) => b.setRate(20, "later" as Transition), 'transition: "later" is not one of at_cycle_end, immediate'],
-    ["setRate(20, null)", (b) => b.setRate(20, null as unknown as Transition), "transition: null is not one of at_cycle_end, immediate"],
+    [
+      "setRate([20, NaN, 20, 20], immediate)",
+      (b) => b.setRate([20, NaN, 20, 20], IMMEDIATE),
+      "rates[1]: NaN is not a finite number",
+    ],
+    [
+      "setRate([20, 30])",
+      (b) => b.setRate([20, 30]),
+      "rates: an array of shape (2,) is not a number or an array of shape (4,)",
+    ],
+    [
+      "setRate([20, 30, 40], where [0, 1])",
+      (b) => b.setRate([20, 30, 40], undefined, { where: [0, 1] }),
+      "rates: an array of shape (3,) is not a number or an array of shape (2,)",
+    ],
+    [
+      'setRate(20, "later")',
+      (b) => b.setRate(20, "later" as Transition),
+      'transition: "later" is not one of at_cycle_end, immediate',
+    ],
+    [
+      "setRate(20, null)",
+      (b) => b.setRate(20, null as unknown as Transition),
+      "transition: null is not one of at_cycle_end, immediate",
+    ],
     ["where [0, 4]", (b) => b.setRate(20, undefined, { where: [0, 4] }), "where[1]: 4 is outside [0, 3]"],
-    ["where [1, 1]", (b) => b.setRate(20, undefined, { where: [1, 1] }), "where: an index appears more than once"],
-    ["where [true, false]", (b) => b.setRate(20, undefined, { where: [true, false] }), "where: a mask of shape (2,) is not of shape (4,)"],
-    ["where [0.5]", (b) => b.setRate(20, undefined, { where: [0.5] }), "where: expected a boolean mask of shape (4,) or an array of indices"],
-    ["where []", (b) => b.setRate(20, undefined, { where: [] }), "where: expected a boolean mask of shape (4,) or an array of indices"],
-    ["where true", (b) => b.setRate(20, undefined, { where: true as unknown as number }), "where: a mask of shape () is not of shape (4,)"],
-    ["where [[0, 1]]", (b) => b.setRate(20, undefined, { where: [[0, 1]] as unknown as number[] }),
-      "where: expected a boolean mask of shape (4,) or an array of indices"],
+    [
+      "where [1, 1]",
+      (b) => b.setRate(20, undefined, { where: [1, 1] }),
+      "where: an index appears more than once",
+    ],
+    [
+      "where [true, false]",
+      (b) => b.setRate(20, undefined, { where: [true, false] }),
+      "where: a mask of shape (2,) is not of shape (4,)",
+    ],
+    [
+      "where [0.5]",
+      (b) => b.setRate(20, undefined, { where: [0.5] }),
+      "where: expected a boolean mask of shape (4,) or an array of indices",
+    ],
+    [
+      "where []",
+      (b) => b.setRate(20, undefined, { where: [] }),
+      "where: expected a boolean mask of shape (4,) or an array of indices",
+    ],
+    [
+      "where true",
+      (b) => b.setRate(20, undefined, { where: true as unknown as number }),
+      "where: a mask of shape () is not of shape (4,)",
+    ],
+    [
+      "where [[0, 1]]",
+      (b) => b.setRate(20, undefined, { where: [[0, 1]] as unknown as number[] }),
+      "where: expected a boolean mask of shape (4,) or an array of indices",
+    ],
     ["where -1", (b) => b.setRate(20, undefined, { where: -1 }), "where[0]: -1 is outside [0, 3]"],
-    ["where Float64Array", (b) => b.setRate(20, undefined, { where: Float64Array.of(0, 1) }),
-      "where: expected a boolean mask of shape (4,) or an array of indices"],
-    ["setDepth(0.3, 0.2, immediate)", (b) => b.setDepth(0.3, 0.2, IMMEDIATE), "depth: [0.3, 0.2] must rise (low < high)"],
-    ["setDepth([0.1, 0.3, 0.1, 0.1], 0.25)", (b) => b.setDepth([0.1, 0.3, 0.1, 0.1], 0.25), "depth[1]: [0.3, 0.25] must rise (low < high)"],
+    [
+      "where Float64Array",
+      (b) => b.setRate(20, undefined, { where: Float64Array.of(0, 1) }),
+      "where: expected a boolean mask of shape (4,) or an array of indices",
+    ],
+    [
+      "setDepth(0.3, 0.2, immediate)",
+      (b) => b.setDepth(0.3, 0.2, IMMEDIATE),
+      "depth: [0.3, 0.2] must rise (low < high)",
+    ],
+    [
+      "setDepth([0.1, 0.3, 0.1, 0.1], 0.25)",
+      (b) => b.setDepth([0.1, 0.3, 0.1, 0.1], 0.25),
+      "depth[1]: [0.3, 0.25] must rise (low < high)",
+    ],
     ["setDepth(-0.1, 0.2)", (b) => b.setDepth(-0.1, 0.2), "low: -0.1 is outside [0, 1]"],
-    ["setDepth(0.1, [0.2, 0.2, 2.0, 0.2])", (b) => b.setDepth(0.1, [0.2, 0.2, 2.0, 0.2]), "high[2]: 2 is outside [0, 1]"],
+    [
+      "setDepth(0.1, [0.2, 0.2, 2.0, 0.2])",
+      (b) => b.setDepth(0.1, [0.2, 0.2, 2.0, 0.2]),
+      "high[2]: 2 is outside [0, 1]",
+    ],
     ["ramp 61", (b) => b.setDepth(0.1, 0.3, IMMEDIATE, 61), "ramp: 61 is outside [0.05, 60] s"],
     ["ramp NaN", (b) => b.setDepth(0.1, 0.3, IMMEDIATE, NaN), "ramp: NaN is not a finite number"],
-    ['ramp "x"', (b) => b.setDepth(0.1, 0.3, IMMEDIATE, "x" as unknown as number), 'ramp: "x" is not a finite number'],
-    ["ramp true", (b) => b.setDepth(0.1, 0.3, IMMEDIATE, true as unknown as number), "ramp: true is not a finite number"],
-    ['setDepth(0.1, 0.3, "soon")', (b) => b.setDepth(0.1, 0.3, "soon" as Transition), 'transition: "soon" is not one of at_cycle_end, immediate'],
+    [
+      'ramp "x"',
+      (b) => b.setDepth(0.1, 0.3, IMMEDIATE, "x" as unknown as number),
+      'ramp: "x" is not a finite number',
+    ],
+    [
+      "ramp true",
+      (b) => b.setDepth(0.1, 0.3, IMMEDIATE, true as unknown as number),
+      "ramp: true is not a finite number",
+    ],
+    [
+      'setDepth(0.1, 0.3, "soon")',
+      (b) => b.setDepth(0.1, 0.3, "soon" as Transition),
+      'transition: "soon" is not one of at_cycle_end, immediate',
+    ],
   ];
   for (const [name, call, message] of refused) {
     it(`${name} is refused and leaves the batch as it was`, () => {
@@ -811,7 +1258,8 @@ describe("bad input", () => {
       }
       expect(caught).toBeInstanceOf(CommandError);
       expect((caught as Error).message).toBe(message);
-      for (let i = 0; i < 100; i++) { // nothing changed: it still breathes as its twin
+      for (let i = 0; i < 100; i++) {
+        // nothing changed: it still breathes as its twin
         batch.update(0.1);
         twin.update(0.1);
         expect([...batch.volume()]).toEqual([...twin.volume()]);
@@ -829,7 +1277,11 @@ describe("bad input", () => {
 
   it("the caller's arrays are not kept", () => {
     const rates = [20.0, 20.0, 20.0];
-    const depths: Pair[] = [[0.1, 0.3], [0.1, 0.3], [0.1, 0.3]];
+    const depths: Pair[] = [
+      [0.1, 0.3],
+      [0.1, 0.3],
+      [0.1, 0.3],
+    ];
     const batch = new BreatherBatch(LINEAR, 3, { rates, depths });
     rates.fill(100.0);
     for (const d of depths) d.fill(0.9);

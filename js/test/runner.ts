@@ -6,7 +6,13 @@
  */
 
 import {
-  PatternError, gestures, loadPattern, play, type Input, type Sample, type Step,
+  PatternError,
+  gestures,
+  loadPattern,
+  play,
+  type Input,
+  type Sample,
+  type Step,
 } from "../src/node.js";
 
 export type { Sample, Step };
@@ -47,7 +53,8 @@ export function check(c: Case, tolerance: number, limit = 10): string[] {
     const at = `sample ${i} (${JSON.stringify(want.label)})`;
     if (got.label !== want.label) add(`${at}: label ${JSON.stringify(got.label)}`);
     if (!near(got.time, want.time, tolerance)) add(`${at}: time ${got.time}, expected ${want.time}`);
-    if (!near(got.volume, want.volume, tolerance)) add(`${at}: volume ${got.volume}, expected ${want.volume}`);
+    if (!near(got.volume, want.volume, tolerance))
+      add(`${at}: volume ${got.volume}, expected ${want.volume}`);
     for (const k of ["breathChest", "breathBelly"] as const) {
       if (!near(got.weights[k], want.weights[k], tolerance)) {
         add(`${at}: weights.${k} ${got.weights[k]}, expected ${want.weights[k]}`);
@@ -57,15 +64,21 @@ export function check(c: Case, tolerance: number, limit = 10): string[] {
       add(`${at}: layers ${JSON.stringify(got.layers)}, expected ${JSON.stringify(want.layers)}`);
     }
     if (got.events.length !== want.events.length) {
-      add(`${at}: ${got.events.length} events ${JSON.stringify(got.events.map((e) => e.type))}, ` +
-        `expected ${want.events.length} ${JSON.stringify(want.events.map((e) => e.type))}`);
+      add(
+        `${at}: ${got.events.length} events ${JSON.stringify(got.events.map((e) => e.type))}, ` +
+          `expected ${want.events.length} ${JSON.stringify(want.events.map((e) => e.type))}`,
+      );
     }
     const m = Math.min(got.events.length, want.events.length);
     for (let j = 0; j < m; j++) {
       const g = got.events[j];
       const w = want.events[j];
-      if (g.type !== w.type || g.layer !== w.layer || g.completed !== w.completed ||
-        !near(g.time, w.time, tolerance)) {
+      if (
+        g.type !== w.type ||
+        g.layer !== w.layer ||
+        g.completed !== w.completed ||
+        !near(g.time, w.time, tolerance)
+      ) {
         add(`${at}: event ${j} ${JSON.stringify(g)}, expected ${JSON.stringify(w)}`);
       }
     }

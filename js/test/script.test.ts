@@ -7,7 +7,16 @@
 import { afterEach, describe, expect, it, vi } from "vitest";
 
 import {
-  Breather, COMMANDS, CommandError, PatternError, Player, UnknownNameError, affect, gestures, perform, play,
+  Breather,
+  COMMANDS,
+  CommandError,
+  PatternError,
+  Player,
+  UnknownNameError,
+  affect,
+  gestures,
+  perform,
+  play,
   type Step,
 } from "../src/node.js";
 import * as respira from "../src/node.js";
@@ -20,7 +29,16 @@ afterEach(() => {
 
 describe("perform", () => {
   it("names the commands in Python's order", () => {
-    expect([...COMMANDS]).toEqual(["push", "pop", "set_pattern", "gesture", "suspend", "set_rate", "set_depth", "set_balance"]);
+    expect([...COMMANDS]).toEqual([
+      "push",
+      "pop",
+      "set_pattern",
+      "gesture",
+      "suspend",
+      "set_rate",
+      "set_depth",
+      "set_balance",
+    ]);
     expect(Object.isFrozen(COMMANDS)).toBe(true);
   });
 
@@ -37,16 +55,31 @@ describe("perform", () => {
   it("gives every command with the Breather's argument names and defaults", () => {
     const b = new Breather(affect("neutral"));
     const calls: string[] = [];
-    for (const name of ["push", "pop", "setPattern", "gesture", "suspend", "setRate", "setDepth", "setBalance"] as const) {
+    for (const name of [
+      "push",
+      "pop",
+      "setPattern",
+      "gesture",
+      "suspend",
+      "setRate",
+      "setDepth",
+      "setBalance",
+    ] as const) {
       vi.spyOn(b, name).mockImplementation((...args: unknown[]) => {
-        calls.push(`${name}(${args.map((a) => (a instanceof Object ? a.constructor.name : a === undefined ? "undefined" : JSON.stringify(a))).join(", ")})`);
+        calls.push(
+          `${name}(${args.map((a) => (a instanceof Object ? a.constructor.name : a === undefined ? "undefined" : JSON.stringify(a))).join(", ")})`,
+        );
       });
     }
     const steps: Step[] = [
       { command: "push", layer: { gesture: "sigh" } },
       { command: "push", layer: { cycle: { kind: "hold", duration: 1 } }, transition: "immediate" },
       { command: "pop" },
-      { command: "set_pattern", pattern: { layers: [{ cycle: { kind: "linear" } }] }, transition: "immediate" },
+      {
+        command: "set_pattern",
+        pattern: { layers: [{ cycle: { kind: "linear" } }] },
+        transition: "immediate",
+      },
       { command: "gesture", name: "yawn" },
       { command: "suspend", seconds: 2, transition: "at_cycle_end" },
       { command: "set_rate", rate: 30, transition: "immediate" },
@@ -56,9 +89,16 @@ describe("perform", () => {
     ];
     for (const step of steps) perform(b, step, gestures());
     expect(calls).toEqual([
-      "push(Array, undefined)", "push(Array, \"immediate\")", "pop(undefined)", "setPattern(Pattern, \"immediate\")",
-      "gesture(\"yawn\", undefined)", "suspend(2, \"at_cycle_end\")", "setRate(30, \"immediate\")",
-      "setDepth(0.1, 0.4, undefined, 2)", "setBalance(0.3, undefined)", "setBalance(0.7, 0.5)",
+      "push(Array, undefined)",
+      'push(Array, "immediate")',
+      "pop(undefined)",
+      'setPattern(Pattern, "immediate")',
+      'gesture("yawn", undefined)',
+      'suspend(2, "at_cycle_end")',
+      'setRate(30, "immediate")',
+      "setDepth(0.1, 0.4, undefined, 2)",
+      "setBalance(0.3, undefined)",
+      "setBalance(0.7, 0.5)",
     ]);
   });
 
@@ -84,10 +124,12 @@ describe("perform", () => {
   it("lets the engine's errors through unchanged", () => {
     const b = new Breather(affect("neutral"));
     expect(() => perform(b, { command: "set_rate", rate: 200 })).toThrow(
-      new CommandError("rate: 200 is outside [1, 120] breaths/min"));
+      new CommandError("rate: 200 is outside [1, 120] breaths/min"),
+    );
     expect(() => perform(b, { command: "gesture", name: "cough" })).toThrow(UnknownNameError);
     expect(() => perform(b, { command: "push", layer: { cycle: { kind: "linear" }, rate: 0 } })).toThrow(
-      new PatternError(["layer.rate: 0 is outside [1, 120] breaths/min"]));
+      new PatternError(["layer.rate: 0 is outside [1, 120] breaths/min"]),
+    );
     expect(() => perform(b, { command: "push", layer: { gesture: "sigh" } })).toThrow(PatternError); // no gestures given
     expect(b.layers).toEqual(["neutral"]);
   });
@@ -100,7 +142,10 @@ describe("Player", () => {
     expect(player.step({ update: 0.5 })).toBeNull();
     const first = player.step({ sample: "first" });
     expect(first).toEqual({
-      label: "first", time: 0.5, volume: player.breather.volume(), weights: player.breather.weights(),
+      label: "first",
+      time: 0.5,
+      volume: player.breather.volume(),
+      weights: player.breather.weights(),
       events: [
         { time: 0, type: "layer_pushed", layer: "calm", completed: 0 },
         { time: 0, type: "inspiration_onset", layer: "calm", completed: 0 },
@@ -113,12 +158,17 @@ describe("Player", () => {
     const second = player.step({ sample: "second" }) as NonNullable<ReturnType<Player["step"]>>;
     expect(second.events.map((e) => [e.time, e.type, e.layer])).toEqual([
       [2, "inspiration_peak", "calm"], // found by the update, drained before the command
-      [2.25, "layer_pushed", "sigh"], [2.25, "inspiration_onset", "sigh"], // the command's own
+      [2.25, "layer_pushed", "sigh"],
+      [2.25, "inspiration_onset", "sigh"], // the command's own
     ]);
     expect(player.samples).toEqual([first, second]);
     expect(player.step({ sample: "third" })?.events).toEqual([]); // drained once, never twice
     // found: the events the updates found, not the commands' own
-    expect(player.found.map((e) => e.type)).toEqual(["layer_pushed", "inspiration_onset", "inspiration_peak"]);
+    expect(player.found.map((e) => e.type)).toEqual([
+      "layer_pushed",
+      "inspiration_onset",
+      "inspiration_peak",
+    ]);
   });
 
   it("keeps the events of a refused command's neighbours for the next sample", () => {
@@ -127,12 +177,19 @@ describe("Player", () => {
     expect(() => player.step({ command: "set_rate", rate: 500 })).toThrow(CommandError);
     const sample = player.step({ sample: "after" });
     expect(sample?.events.map((e) => e.type)).toEqual([
-      "layer_pushed", "inspiration_onset", "inspiration_peak", "cycle_end", "inspiration_onset",
+      "layer_pushed",
+      "inspiration_onset",
+      "inspiration_peak",
+      "cycle_end",
+      "inspiration_onset",
     ]);
   });
 
   it("records the layer stack when asked", () => {
-    const player = new Player({ pattern: { layers: [{ cycle: { kind: "linear" } }] }, seed: 3, balance: 0.2 }, { layers: true });
+    const player = new Player(
+      { pattern: { layers: [{ cycle: { kind: "linear" } }] }, seed: 3, balance: 0.2 },
+      { layers: true },
+    );
     player.step({ command: "suspend", seconds: 1 });
     expect(player.step({ sample: "held" })?.layers).toEqual(["suspend", "pattern"]);
     expect(player.breather.seed).toBe(3);
@@ -145,7 +202,10 @@ describe("Player", () => {
     expect(new Player(named).gestures).toEqual(gestures());
     expect(() => new Player(named, { gestures: new Map() })).toThrow(PatternError);
     const own = new Map([["puff", gestures().get("sigh") ?? []]]);
-    const player = new Player({ pattern: { layers: [{ gesture: "puff" }, { cycle: { kind: "linear" } }] } }, { gestures: own });
+    const player = new Player(
+      { pattern: { layers: [{ gesture: "puff" }, { cycle: { kind: "linear" } }] } },
+      { gestures: own },
+    );
     expect(player.breather.layers).toEqual(["sigh", "pattern[1]"]);
     player.step({ command: "push", layer: { gesture: "puff" }, transition: "immediate" }); // push's layer: the player's gestures
     expect(player.breather.layers).toEqual(["sigh", "sigh", "pattern[1]"]);
@@ -156,7 +216,10 @@ describe("Player", () => {
     player.step({ update: 3.9 });
     player.step({ sample: "before the end" });
     const after = player.finish(0.2);
-    expect(after.map((e) => [e.time, e.type])).toEqual([[4, "cycle_end"], [4, "inspiration_onset"]]);
+    expect(after.map((e) => [e.time, e.type])).toEqual([
+      [4, "cycle_end"],
+      [4, "inspiration_onset"],
+    ]);
     expect(player.breather.time).toBeCloseTo(4.1, 12);
     expect(player.samples).toHaveLength(1);
     expect(player.found.slice(-2)).toEqual(after);
@@ -165,7 +228,9 @@ describe("Player", () => {
 
   it("lets errors propagate, the step's error field unread", () => {
     const player = new Player(SINE);
-    expect(() => player.step({ update: -1, error: "whatever" })).toThrow(new CommandError("dt: -1 is outside [0, 3600] s"));
+    expect(() => player.step({ update: -1, error: "whatever" })).toThrow(
+      new CommandError("dt: -1 is outside [0, 3600] s"),
+    );
   });
 });
 
@@ -193,15 +258,15 @@ describe("play", () => {
     expect(problems([{ command: "set_rate", rate: 500, error: "rate: too fast" }])).toEqual([
       'step 0: raised "rate: 500 is outside [1, 120] breaths/min", expected "rate: too fast"',
     ]);
-    expect(problems([{ update: 1 }, { command: "set_rate", rate: 50, error: "no" }, { command: "x" }])).toEqual([
-      'step 1 {"command":"set_rate","rate":50,"error":"no"}: expected the error "no"',
-    ]);
+    expect(
+      problems([{ update: 1 }, { command: "set_rate", rate: 50, error: "no" }, { command: "x" }]),
+    ).toEqual(['step 1 {"command":"set_rate","rate":50,"error":"no"}: expected the error "no"']);
     expect(problems([{ command: "set_depth" }])).toEqual([
       "step 0: TypeError: Cannot read properties of undefined (reading '0')",
     ]);
     expect(problems([{ command: "breathe" }])).toEqual([
       'step 0 {"command":"breathe"}: unexpected CommandError: command: "breathe" is not one of push, pop, ' +
-      "set_pattern, gesture, suspend, set_rate, set_depth, set_balance",
+        "set_pattern, gesture, suspend, set_rate, set_depth, set_balance",
     ]);
   });
 
@@ -210,8 +275,10 @@ describe("play", () => {
       this.update(0.25);
       throw new CommandError("rate: refused, but too late");
     });
-    expect(play({ input: SINE, steps: [{ command: "set_rate", rate: 30, error: "rate: refused, but too late" }] }).problems)
-      .toEqual(["step 0: the refused command changed the state"]);
+    expect(
+      play({ input: SINE, steps: [{ command: "set_rate", rate: 30, error: "rate: refused, but too late" }] })
+        .problems,
+    ).toEqual(["step 0: the refused command changed the state"]);
   });
 
   it("records the layer stack when asked", () => {
