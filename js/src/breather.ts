@@ -12,8 +12,14 @@ import { Cycle } from "./cycle.js";
 import { Entry } from "./entry.js";
 import { CommandError, UnknownNameError, show } from "./errors.js";
 import {
-  CYCLE_END, EventQueue, INSPIRATION_ONSET, INSPIRATION_PEAK, LAYER_POPPED, LAYER_PUSHED,
-  type Event, type EventType,
+  CYCLE_END,
+  EventQueue,
+  INSPIRATION_ONSET,
+  INSPIRATION_PEAK,
+  LAYER_POPPED,
+  LAYER_PUSHED,
+  type Event,
+  type EventType,
 } from "./events.js";
 import { gestures as libraryGestures } from "./library.js";
 import { Layer, Pattern, type Gestures } from "./pattern.js";
@@ -78,9 +84,7 @@ export interface BreatherState {
 }
 
 type Command =
-  | { kind: "push"; arg: readonly Layer[] }
-  | { kind: "pop"; arg: number }
-  | { kind: "pattern"; arg: Pattern };
+  { kind: "push"; arg: readonly Layer[] } | { kind: "pop"; arg: number } | { kind: "pattern"; arg: Pattern };
 
 function checkTransition(transition: unknown): void {
   if (!(transition === AT_CYCLE_END || transition === IMMEDIATE)) {
@@ -93,8 +97,9 @@ function checkNumber(name: string, value: unknown, lo: number, hi: number, unit 
     throw new CommandError(`${name}: ${show(value)} is not a finite number`);
   }
   if (!(lo <= value && value <= hi)) {
-    throw new CommandError(`${name}: ${show(value)} is outside [${show(lo)}, ${show(hi)}]` +
-      (unit ? ` ${unit}` : ""));
+    throw new CommandError(
+      `${name}: ${show(value)} is outside [${show(lo)}, ${show(hi)}]` + (unit ? ` ${unit}` : ""),
+    );
   }
   return value;
 }
@@ -199,7 +204,10 @@ export class Breather {
       volume: this.volume(),
       balance: this.balance(),
       layers: [...this._stack].reverse().map((e) => ({
-        name: e.name, completed: e.completed, rate: e.rate, depth: e.depth(t),
+        name: e.name,
+        completed: e.completed,
+        rate: e.rate,
+        depth: e.depth(t),
       })),
       queued: this._queue.map((c) => c.kind),
     };
@@ -307,8 +315,9 @@ export class Breather {
     if (gestures === null) gestures = this._gestures = libraryGestures();
     const layers = typeof name === "string" ? gestures.get(name) : undefined;
     if (layers === undefined) {
-      throw new UnknownNameError(`gesture: ${show(name)} is not one of ` +
-        sortedNames(gestures.keys()).join(", "));
+      throw new UnknownNameError(
+        `gesture: ${show(name)} is not one of ` + sortedNames(gestures.keys()).join(", "),
+      );
     }
     this.push(layers, transition);
   }
@@ -345,7 +354,12 @@ export class Breather {
    * Set the depth range of the topmost layer that has one (Python: `set_depth`); `immediate`
    * glides there over `ramp` seconds, `at_cycle_end` applies it from the next cycle.
    */
-  setDepth(low: number, high: number, transition: Transition = AT_CYCLE_END, ramp: number = DEPTH_RAMP): void {
+  setDepth(
+    low: number,
+    high: number,
+    transition: Transition = AT_CYCLE_END,
+    ramp: number = DEPTH_RAMP,
+  ): void {
     low = checkNumber("depth[0]", low, 0.0, 1.0);
     high = checkNumber("depth[1]", high, 0.0, 1.0);
     if (!(low < high)) throw new CommandError(`depth: [${show(low)}, ${show(high)}] must rise (low < high)`);

@@ -77,8 +77,13 @@ export class Cycle {
   private readonly _slopes: Float64Array;
 
   private constructor(
-    kind: Kind, domain: Domain, length: number | null, taus: readonly number[],
-    shape: readonly number[], naturalDepth: readonly [number, number], pauseIn: number,
+    kind: Kind,
+    domain: Domain,
+    length: number | null,
+    taus: readonly number[],
+    shape: readonly number[],
+    naturalDepth: readonly [number, number],
+    pauseIn: number,
     pauseEx: number,
   ) {
     this.kind = kind;
@@ -112,17 +117,32 @@ export class Cycle {
 
   /** A `linear` or `sine` cycle: low → high → low, peak at I/(I+E). */
   static periodic(
-    kind: "linear" | "sine", ieRatio = 1.0, postInspiratoryPause = 0.0, postExpiratoryPause = 0.0,
+    kind: "linear" | "sine",
+    ieRatio = 1.0,
+    postInspiratoryPause = 0.0,
+    postExpiratoryPause = 0.0,
   ): Cycle {
     const f = ieRatio / (1.0 + ieRatio);
-    return new Cycle(kind, "relative", null, [0.0, f, 1.0], [0.0, 1.0, 0.0], QUIET_DEPTH,
-      postInspiratoryPause, postExpiratoryPause);
+    return new Cycle(
+      kind,
+      "relative",
+      null,
+      [0.0, f, 1.0],
+      [0.0, 1.0, 0.0],
+      QUIET_DEPTH,
+      postInspiratoryPause,
+      postExpiratoryPause,
+    );
   }
 
   /** A `keyframe` (piecewise linear) or `spline` (PCHIP) cycle through the knots. */
   static keyframes(
-    kind: "keyframe" | "spline", domain: Domain, times: readonly number[],
-    volumes: readonly number[], postInspiratoryPause = 0.0, postExpiratoryPause = 0.0,
+    kind: "keyframe" | "spline",
+    domain: Domain,
+    times: readonly number[],
+    volumes: readonly number[],
+    postInspiratoryPause = 0.0,
+    postExpiratoryPause = 0.0,
   ): Cycle {
     const last = times[times.length - 1];
     const length = domain === "absolute" ? last : null;
@@ -135,8 +155,7 @@ export class Cycle {
     }
     const span = hi - lo;
     const shape = volumes.map((v) => (span > 0 ? (v - lo) / span : 0.0));
-    return new Cycle(kind, domain, length, taus, shape, [lo, hi],
-      postInspiratoryPause, postExpiratoryPause);
+    return new Cycle(kind, domain, length, taus, shape, [lo, hi], postInspiratoryPause, postExpiratoryPause);
   }
 
   /** A breath suspension: the volume it starts from, held for `duration` seconds. */

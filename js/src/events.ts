@@ -17,7 +17,11 @@ export const INSPIRATION_ONSET = "inspiration_onset";
 export const INSPIRATION_PEAK = "inspiration_peak";
 /** Every event type, in the order they are processed at one instant. */
 export const TYPES = Object.freeze([
-  CYCLE_END, LAYER_POPPED, LAYER_PUSHED, INSPIRATION_ONSET, INSPIRATION_PEAK,
+  CYCLE_END,
+  LAYER_POPPED,
+  LAYER_PUSHED,
+  INSPIRATION_ONSET,
+  INSPIRATION_PEAK,
 ] as const);
 /** An event type. */
 export type EventType = (typeof TYPES)[number];

@@ -56,6 +56,7 @@ export { CommandError, PatternError, RespiraError, UnknownNameError, jsNumber, s
 export { Event, TYPES as EVENT_TYPES, type EventType } from "./events.js";
 export {
   Affect,
+  CONDITIONS,
   Library,
   STATES,
   affect,
@@ -66,6 +67,7 @@ export {
   neutral,
   state,
   useLibrary,
+  type Condition,
   type Face,
 } from "./library.js";
 export { noise } from "./noise.js";

@@ -17,9 +17,29 @@ import { get, has, isObject, type RawObject } from "./validate.js";
 
 /** The 14 states of the study, in the paper's order. */
 export const STATES = Object.freeze([
-  "excitement", "relaxation", "focus", "pain", "relief", "boredom", "anger", "fear", "panic",
-  "disgust", "surprise", "startle", "sadness", "joy",
+  "excitement",
+  "relaxation",
+  "focus",
+  "pain",
+  "relief",
+  "boredom",
+  "anger",
+  "fear",
+  "panic",
+  "disgust",
+  "surprise",
+  "startle",
+  "sadness",
+  "joy",
 ] as const);
+
+/**
+ * The study's two conditions (spec/MODEL.md §11): `control` plays the neutral pattern,
+ * `expressive` the state's own. Video files are named `<state>_<condition>.mp4`.
+ */
+export const CONDITIONS = Object.freeze(["control", "expressive"] as const);
+/** A condition of the study. */
+export type Condition = (typeof CONDITIONS)[number];
 
 /**
  * The facial display of a stimulus: an expression preset, its weight in [0, 1], and when it
@@ -95,7 +115,9 @@ export class Library {
   state(name: string): Affect {
     const found = typeof name === "string" ? this._affects.get(name) : undefined;
     if (found === undefined) {
-      throw new UnknownNameError(`state: ${show(name)} is not one of ` + [...this._affects.keys()].join(", "));
+      throw new UnknownNameError(
+        `state: ${show(name)} is not one of ` + [...this._affects.keys()].join(", "),
+      );
     }
     return found;
   }
@@ -106,7 +128,8 @@ export class Library {
     const found = typeof name === "string" ? this._affects.get(name) : undefined;
     if (found === undefined) {
       throw new UnknownNameError(
-        `state: ${show(name)} is not one of neutral, ` + [...this._affects.keys()].join(", "));
+        `state: ${show(name)} is not one of neutral, ` + [...this._affects.keys()].join(", "),
+      );
     }
     return found.pattern;
   }
@@ -155,7 +178,8 @@ export function loadLibrary(affectsDoc: unknown, studyDoc: unknown): Library {
     for (const key of ["pattern", "event"]) {
       const part = get(raw, key);
       const layers = isObject(part) ? get(part, "layers", []) : [];
-      if (Array.isArray(layers)) for (const layer of layers) if (isObject(layer)) uses.push(get(layer, "gesture"));
+      if (Array.isArray(layers))
+        for (const layer of layers) if (isObject(layer)) uses.push(get(layer, "gesture"));
     }
     if (uses.some((u) => typeof u === "string" && broken.has(u))) continue;
     let pattern: Pattern;
@@ -172,15 +196,22 @@ export function loadLibrary(affectsDoc: unknown, studyDoc: unknown): Library {
       problems.push(`study.states.${name}: an event needs an event_time, and only then`);
     }
     const face = field(stim, "face", `study.states.${name}`) as RawObject;
-    affects.set(name, new Affect(
-      name, field(raw, "paper", `states.${name}`) as string, pattern, event,
-      field(stim, "duration", `study.states.${name}`) as number,
-      (get(stim, "event_time", null) as number | null),
-      Object.freeze({
-        preset: face["preset"] as string, weight: face["weight"] as number,
-        timing: face["timing"] as string,
-      }),
-    ));
+    affects.set(
+      name,
+      new Affect(
+        name,
+        field(raw, "paper", `states.${name}`) as string,
+        pattern,
+        event,
+        field(stim, "duration", `study.states.${name}`) as number,
+        get(stim, "event_time", null) as number | null,
+        Object.freeze({
+          preset: face["preset"] as string,
+          weight: face["weight"] as number,
+          timing: face["timing"] as string,
+        }),
+      ),
+    );
   }
   if (problems.length) throw new PatternError(problems);
   return new Library(gestures, neutral, affects);
@@ -210,8 +241,9 @@ export function library(): Library {
     if (provider === null) {
       throw new RespiraError(
         "respira: no preset library loaded: call useLibrary(loadLibrary(affects, study)) with the " +
-        "parsed respira/spec/affects.json and respira/spec/study.json (in Node, import \"respira\" " +
-        "or \"respira/node\", which load them)");
+          'parsed respira/spec/affects.json and respira/spec/study.json (in Node, import "respira" ' +
+          'or "respira/node", which load them)',
+      );
     }
     current = provider();
   }

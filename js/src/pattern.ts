@@ -7,7 +7,14 @@
 import { Cycle, type Domain } from "./cycle.js";
 import { PatternError, show } from "./errors.js";
 import {
-  Checker, IRREGULARITY_MAX, RATE_RANGE, REPEAT_MAX, checkLayer, checkPattern, get, has,
+  Checker,
+  IRREGULARITY_MAX,
+  RATE_RANGE,
+  REPEAT_MAX,
+  checkLayer,
+  checkPattern,
+  get,
+  has,
   type RawObject,
 } from "./validate.js";
 
@@ -77,8 +84,10 @@ export class Layer {
         c.add("depth", `${show([...depth])} must rise (low < high)`);
       }
     }
-    if (repeat !== INFINITE && (typeof repeat !== "number" || !Number.isInteger(repeat) ||
-      !(1 <= repeat && repeat <= REPEAT_MAX))) {
+    if (
+      repeat !== INFINITE &&
+      (typeof repeat !== "number" || !Number.isInteger(repeat) || !(1 <= repeat && repeat <= REPEAT_MAX))
+    ) {
       c.add("repeat", `${show(repeat)} is not a whole number in [1, ${REPEAT_MAX}] or math.inf`);
     }
     if (balance !== null) c.value(balance, "balance", 0.0, 1.0);
@@ -126,13 +135,18 @@ export class Pattern {
     } else {
       layers.slice(0, -1).forEach((layer, i) => {
         if (layer.repeat === INFINITE) {
-          c.add(`layers[${i}].repeat`, `infinite hides the layers after it (layers[${i + 1}] would never play)`);
+          c.add(
+            `layers[${i}].repeat`,
+            `infinite hides the layers after it (layers[${i + 1}] would never play)`,
+          );
         }
       });
       const last = layers[layers.length - 1];
       if (last.repeat !== INFINITE) {
-        c.add(`layers[${layers.length - 1}].repeat`,
-          `${show(last.repeat)} ends the pattern: the last layer must repeat forever`);
+        c.add(
+          `layers[${layers.length - 1}].repeat`,
+          `${show(last.repeat)} ends the pattern: the last layer must repeat forever`,
+        );
       }
     }
     const balance = options.balance ?? null;
@@ -161,9 +175,14 @@ export function buildCycle(raw: RawObject): Cycle {
     return Cycle.periodic(kind, get(raw, "ie_ratio", 1.0) as number, pauseIn, pauseEx);
   }
   const frames = raw["keyframes"] as RawObject[];
-  return Cycle.keyframes(kind as "keyframe" | "spline", get(raw, "domain", "relative") as Domain,
-    frames.map((f) => f["time"] as number), frames.map((f) => f["volume"] as number),
-    pauseIn, pauseEx);
+  return Cycle.keyframes(
+    kind as "keyframe" | "spline",
+    get(raw, "domain", "relative") as Domain,
+    frames.map((f) => f["time"] as number),
+    frames.map((f) => f["volume"] as number),
+    pauseIn,
+    pauseEx,
+  );
 }
 
 /** Compile a validated raw layer. */

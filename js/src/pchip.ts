@@ -59,7 +59,12 @@ export function hermite(y0: number, y1: number, d0: number, d1: number, h: numbe
 
 /** d/dx of {@link hermite} (per unit of x, not of `a`). */
 export function hermiteDerivative(
-  y0: number, y1: number, d0: number, d1: number, h: number, a: number,
+  y0: number,
+  y1: number,
+  d0: number,
+  d1: number,
+  h: number,
+  a: number,
 ): number {
   const a2 = a * a;
   return (

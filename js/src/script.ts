@@ -180,6 +180,7 @@ export class Player {
     this.breather = new Breather(loadPattern(input.pattern, this.gestures), {
       seed: input.seed ?? 0,
       balance: input.balance ?? 0.5,
+      gestures: this.gestures,
     });
     this.layers = options.layers ?? false;
   }
@@ -255,7 +256,7 @@ export function play(script: Script, options: PlayerOptions = {}): Played {
         problems.push(`step ${i} ${JSON.stringify(step)}: unexpected ${error.name}: ${error.message}`);
       } else if (error.message !== step.error) {
         problems.push(
-          `step ${i}: raised ${JSON.stringify(error.message)}, expected ${JSON.stringify(step.error)}`,
+          `step ${i}: raised the message ${JSON.stringify(error.message)}, expected ${JSON.stringify(step.error)}`,
         );
       } else if (JSON.stringify(player.breather.state()) !== before) {
         problems.push(`step ${i}: the refused command changed the state`);
@@ -265,7 +266,9 @@ export function play(script: Script, options: PlayerOptions = {}): Played {
       break;
     }
     if (step.error !== undefined) {
-      problems.push(`step ${i} ${JSON.stringify(step)}: expected the error ${JSON.stringify(step.error)}`);
+      problems.push(
+        `step ${i} ${JSON.stringify(step)}: expected the error ${JSON.stringify(step.error)}, nothing was raised`,
+      );
       break;
     }
   }

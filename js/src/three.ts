@@ -116,8 +116,9 @@ export class BreathBinding {
   constructor(breather: Breather, meshes: readonly BreathingMesh[]) {
     this.breather = breather;
     this.meshes = Object.freeze([...meshes]);
-    this.missing = Object.freeze(TARGETS.filter((_, i) =>
-      !meshes.some((m) => (i === 0 ? m.chest : m.belly) >= 0)));
+    this.missing = Object.freeze(
+      TARGETS.filter((_, i) => !meshes.some((m) => (i === 0 ? m.chest : m.belly) >= 0)),
+    );
   }
 
   /** True when at least one mesh is driven. */
@@ -159,13 +160,16 @@ export function bindBreather(breather: Breather, root: Object3D, options: BindOp
   const meshes = findBreathingMeshes(root);
   const binding = new BreathBinding(breather, meshes);
   if (!binding.ok) {
-    const message = `respira/three: ${label(root)} has no breathing morph targets ` +
+    const message =
+      `respira/three: ${label(root)} has no breathing morph targets ` +
       `(${TARGETS.join(", ")}) on any mesh; ${describeMorphTargets(root)}`;
     if (onMissing === "throw") throw new MissingTargetsError(message);
     if (onMissing === "warn") warn(message);
   } else if (binding.missing.length && onMissing !== "ignore") {
-    warn(`respira/three: no mesh under ${label(root)} has ${binding.missing.join(", ")}; ` +
-      "that share of the breath is not shown");
+    warn(
+      `respira/three: no mesh under ${label(root)} has ${binding.missing.join(", ")}; ` +
+        "that share of the breath is not shown",
+    );
   }
   binding.apply();
   return binding;

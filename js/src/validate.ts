@@ -30,9 +30,15 @@ export const REPEAT_MAX = 1_000_000;
 /** Fields of a pattern. */
 export const PATTERN_FIELDS = Object.freeze(["name", "description", "balance", "layers"]);
 /** Fields of a layer. */
-export const LAYER_FIELDS = Object.freeze(
-  ["name", "cycle", "rate", "depth", "repeat", "balance", "irregularity"],
-);
+export const LAYER_FIELDS = Object.freeze([
+  "name",
+  "cycle",
+  "rate",
+  "depth",
+  "repeat",
+  "balance",
+  "irregularity",
+]);
 /** Fields of a cycle, by kind. */
 export const CYCLE_FIELDS: Readonly<Record<Kind, readonly string[]>> = Object.freeze({
   linear: ["kind", "ie_ratio", "post_inspiratory_pause", "post_expiratory_pause"],
@@ -100,15 +106,19 @@ export class Checker {
 
   /** The finite number at `obj[key]` within [lo, hi] (or (lo, hi]), else a problem. */
   number(
-    obj: RawObject, key: string, path: string, lo: number, hi: number, unit = "", loOpen = false,
+    obj: RawObject,
+    key: string,
+    path: string,
+    lo: number,
+    hi: number,
+    unit = "",
+    loOpen = false,
   ): number | null {
     return this.value(obj[key], join(path, key), lo, hi, unit, loOpen);
   }
 
   /** `value` as a finite number within [lo, hi] (or (lo, hi]), else a problem. */
-  value(
-    value: unknown, where: string, lo: number, hi: number, unit = "", loOpen = false,
-  ): number | null {
+  value(value: unknown, where: string, lo: number, hi: number, unit = "", loOpen = false): number | null {
     if (typeof value !== "number") {
       this.add(where, `${show(value)} is not a number`);
       return null;
@@ -178,7 +188,10 @@ export function checkPattern(raw: unknown, gestures: GestureNames, path = ""): s
  * repeat forever), else the label of the layer after it (which an infinite one would hide).
  */
 export function checkLayer(
-  raw: unknown, gestures: GestureNames, path: string, c: Checker | null = null,
+  raw: unknown,
+  gestures: GestureNames,
+  path: string,
+  c: Checker | null = null,
   place: string | null = null,
 ): string[] {
   c = c ?? new Checker();
@@ -190,9 +203,8 @@ export function checkLayer(
     c.fields(raw, ["gesture"], path);
     const name = raw["gesture"];
     if (typeof name !== "string" || !gestures.has(name)) {
-      const known = gestures.size > 0
-        ? "one of " + sortedNames(gestures.keys()).join(", ")
-        : "no gestures were given";
+      const known =
+        gestures.size > 0 ? "one of " + sortedNames(gestures.keys()).join(", ") : "no gestures were given";
       c.add(`${path}.gesture`, `${show(name)} is not a gesture (${known})`);
     }
     if (place === "last") {
@@ -212,9 +224,7 @@ export function checkLayer(
   }
   if (has(raw, "rate")) {
     if (kind !== null && (kind === "hold" || domain === "absolute")) {
-      const what = kind === "hold"
-        ? "a hold"
-        : "an absolute cycle (its keyframe times set the rate)";
+      const what = kind === "hold" ? "a hold" : "an absolute cycle (its keyframe times set the rate)";
       c.add(`${path}.rate`, `not used by ${what}`);
     } else {
       c.number(raw, "rate", path, RATE_RANGE[0], RATE_RANGE[1], "breaths/min");
@@ -233,8 +243,7 @@ export function checkLayer(
     if (problem) {
       c.add(`${path}.repeat`, problem);
     } else if (place === "last" && rep !== "infinite") {
-      c.add(`${path}.repeat`,
-        `${show(rep)} ends the pattern: the last layer must repeat "infinite"`);
+      c.add(`${path}.repeat`, `${show(rep)} ends the pattern: the last layer must repeat "infinite"`);
     } else if (place !== null && place !== "last" && rep === "infinite") {
       c.add(`${path}.repeat`, `"infinite" hides the layers after it (${place} would never play)`);
     }

@@ -7,7 +7,14 @@
 import { describe, expect, it } from "vitest";
 
 import {
-  Breather, Event, MAX_EVENTS, affect, loadLayer, loadPattern, noise, type Weights,
+  Breather,
+  Event,
+  MAX_EVENTS,
+  affect,
+  loadLayer,
+  loadPattern,
+  noise,
+  type Weights,
 } from "../src/node.js";
 import { library, useLibrary } from "../src/library.js";
 import { mix32 } from "../src/noise.js";
@@ -15,14 +22,42 @@ import { mix32 } from "../src/noise.js";
 const NEUTRAL = { layers: [{ name: "quiet", cycle: { kind: "linear" }, rate: 15, depth: [0.05, 0.25] }] };
 /** Gestures of the tests' own (the library's values may be tuned): a startle reflex and a laugh. */
 const OWN = new Map([
-  ["startle", loadLayer({ name: "startle", cycle: { kind: "keyframe", domain: "absolute",
-    keyframes: [{ time: 0, volume: 0.05 }, { time: 0.25, volume: 0.45 }, { time: 0.75, volume: 0.05 }],
-    post_inspiratory_pause: 1.0 } })],
-  ["laugh", loadLayer({ name: "laugh", cycle: { kind: "keyframe", domain: "absolute",
-    keyframes: [{ time: 0, volume: 0.05 }, { time: 0.6, volume: 0.55 }, { time: 2.6, volume: 0.05 }] }, balance: 0.3 })],
+  [
+    "startle",
+    loadLayer({
+      name: "startle",
+      cycle: {
+        kind: "keyframe",
+        domain: "absolute",
+        keyframes: [
+          { time: 0, volume: 0.05 },
+          { time: 0.25, volume: 0.45 },
+          { time: 0.75, volume: 0.05 },
+        ],
+        post_inspiratory_pause: 1.0,
+      },
+    }),
+  ],
+  [
+    "laugh",
+    loadLayer({
+      name: "laugh",
+      cycle: {
+        kind: "keyframe",
+        domain: "absolute",
+        keyframes: [
+          { time: 0, volume: 0.05 },
+          { time: 0.6, volume: 0.55 },
+          { time: 2.6, volume: 0.05 },
+        ],
+      },
+      balance: 0.3,
+    }),
+  ],
 ]);
 const quiet = () => new Breather(loadPattern(NEUTRAL));
-const close = (a: number, b: number, eps = 1e-12) => expect(Math.abs(a - b), `${a} vs ${b}`).toBeLessThanOrEqual(eps);
+const close = (a: number, b: number, eps = 1e-12) =>
+  expect(Math.abs(a - b), `${a} vs ${b}`).toBeLessThanOrEqual(eps);
 
 function advance(b: Breather, seconds: number, dt = 1 / 64): void {
   const n = Math.round(seconds / dt);
@@ -34,7 +69,14 @@ const tuples = (events: Event[]) => events.map((e) => [e.time, e.type, e.layer, 
 describe("Breather", () => {
   it("follows the triangle of the neutral linear cycle", () => {
     const b = quiet();
-    for (const [t, v] of [[0.5, 0.1], [1.0, 0.15], [2.0, 0.25], [3.0, 0.15], [4.0, 0.05], [5.0, 0.15]]) {
+    for (const [t, v] of [
+      [0.5, 0.1],
+      [1.0, 0.15],
+      [2.0, 0.25],
+      [3.0, 0.15],
+      [4.0, 0.05],
+      [5.0, 0.15],
+    ]) {
       advance(b, t - b.time);
       close(b.time, t);
       close(b.volume(), v);
@@ -49,23 +91,47 @@ describe("Breather", () => {
     b.update(1.3);
     b.update(3.0);
     expect(tuples(b.drainEvents())).toEqual([
-      [0, "layer_pushed", "quiet", 0], [0, "inspiration_onset", "quiet", 0],
-      [2, "inspiration_peak", "quiet", 0], [4, "cycle_end", "quiet", 1], [4, "inspiration_onset", "quiet", 1],
+      [0, "layer_pushed", "quiet", 0],
+      [0, "inspiration_onset", "quiet", 0],
+      [2, "inspiration_peak", "quiet", 0],
+      [4, "cycle_end", "quiet", 1],
+      [4, "inspiration_onset", "quiet", 1],
     ]);
     expect(b.drainEvents()).toEqual([]);
-    expect(JSON.parse(JSON.stringify(new Event(1, "cycle_end", "x", 2)))).toEqual(
-      { time: 1, type: "cycle_end", layer: "x", completed: 2 });
+    expect(JSON.parse(JSON.stringify(new Event(1, "cycle_end", "x", 2)))).toEqual({
+      time: 1,
+      type: "cycle_end",
+      layer: "x",
+      completed: 2,
+    });
   });
 
   it("time-warps relative keyframes to the rate; absolute ones set it", () => {
-    const frames = [{ time: 0, volume: 0.1 }, { time: 0.25, volume: 0.5 }, { time: 1, volume: 0.1 }];
-    const rel = new Breather(loadPattern({ layers: [{ cycle: { kind: "keyframe", keyframes: frames }, rate: 30 }] }));
+    const frames = [
+      { time: 0, volume: 0.1 },
+      { time: 0.25, volume: 0.5 },
+      { time: 1, volume: 0.1 },
+    ];
+    const rel = new Breather(
+      loadPattern({ layers: [{ cycle: { kind: "keyframe", keyframes: frames }, rate: 30 }] }),
+    );
     rel.update(0.5);
     close(rel.volume(), 0.5);
-    const secs = [{ time: 0, volume: 0.1 }, { time: 0.5, volume: 0.5 }, { time: 3, volume: 0.1 }];
-    const ab = new Breather(loadPattern({ layers: [{ cycle: { kind: "keyframe", domain: "absolute", keyframes: secs } }] }));
+    const secs = [
+      { time: 0, volume: 0.1 },
+      { time: 0.5, volume: 0.5 },
+      { time: 3, volume: 0.1 },
+    ];
+    const ab = new Breather(
+      loadPattern({ layers: [{ cycle: { kind: "keyframe", domain: "absolute", keyframes: secs } }] }),
+    );
     ab.update(3.0);
-    expect(ab.drainEvents().filter((e) => e.type === "cycle_end").map((e) => e.time)).toEqual([3]);
+    expect(
+      ab
+        .drainEvents()
+        .filter((e) => e.type === "cycle_end")
+        .map((e) => e.time),
+    ).toEqual([3]);
     ab.update(0.5);
     close(ab.volume(), 0.5);
   });
@@ -80,16 +146,31 @@ describe("Breather", () => {
     for (const t of [0.75, 1.0, 1.5, 1.75]) close(samples.get(t) as number, 0.4);
     close(samples.get(2.125) as number, 0.225);
     close(samples.get(2.5) as number, 0.05);
-    expect(pain.drainEvents().filter((e) => e.type === "cycle_end").map((e) => e.time)).toEqual([2.5]);
+    expect(
+      pain
+        .drainEvents()
+        .filter((e) => e.type === "cycle_end")
+        .map((e) => e.time),
+    ).toEqual([2.5]);
     pain.update(1.5);
-    expect(pain.drainEvents().filter((e) => e.type === "cycle_end").map((e) => e.time)).toEqual([4.0]);
+    expect(
+      pain
+        .drainEvents()
+        .filter((e) => e.type === "cycle_end")
+        .map((e) => e.time),
+    ).toEqual([4.0]);
   });
 
   it("moves the peak with the I:E ratio", () => {
     const b = new Breather(loadPattern({ layers: [{ cycle: { kind: "linear", ie_ratio: 0.5 }, rate: 20 }] }));
     b.update(1.0);
     close(b.volume(), 0.25);
-    expect(b.drainEvents().filter((e) => e.type === "inspiration_peak").map((e) => e.time)).toEqual([1.0]);
+    expect(
+      b
+        .drainEvents()
+        .filter((e) => e.type === "inspiration_peak")
+        .map((e) => e.time),
+    ).toEqual([1.0]);
   });
 
   it("counts repetitions; the layer below resumes at its cycle start", () => {
@@ -102,7 +183,11 @@ describe("Breather", () => {
     b.update(3.0);
     const ev = b.drainEvents();
     const ends = ev.filter((e) => e.type === "cycle_end" && e.layer === "fast");
-    expect(ends.map((e) => [e.time, e.completed])).toEqual([[5, 1], [6, 2], [7, 3]]);
+    expect(ends.map((e) => [e.time, e.completed])).toEqual([
+      [5, 1],
+      [6, 2],
+      [7, 3],
+    ]);
     expect(tuples(ev.filter((e) => e.type === "layer_popped"))).toEqual([[7, "layer_popped", "fast", 3]]);
     expect(b.layers).toEqual(["quiet"]);
     b.update(1.0);
@@ -116,14 +201,26 @@ describe("Breather", () => {
     b.drainEvents();
     b.push(loadLayer({ name: "two", cycle: { kind: "linear" }, rate: 30, repeat: 1 }));
     b.update(2.0);
-    expect(b.drainEvents().filter((e) => e.time === 6).map((e) => [e.type, e.layer])).toEqual([
-      ["cycle_end", "one"], ["layer_popped", "one"], ["layer_pushed", "two"], ["inspiration_onset", "two"]]);
+    expect(
+      b
+        .drainEvents()
+        .filter((e) => e.time === 6)
+        .map((e) => [e.type, e.layer]),
+    ).toEqual([
+      ["cycle_end", "one"],
+      ["layer_popped", "one"],
+      ["layer_pushed", "two"],
+      ["inspiration_onset", "two"],
+    ]);
   });
 
   it("starts an immediate push from the current volume", () => {
     const b = quiet();
     b.update(1.0);
-    b.push(loadLayer({ name: "deep", cycle: { kind: "linear" }, rate: 30, depth: [0.05, 0.45] }), "immediate");
+    b.push(
+      loadLayer({ name: "deep", cycle: { kind: "linear" }, rate: 30, depth: [0.05, 0.45] }),
+      "immediate",
+    );
     close(b.volume(), 0.15);
     b.update(0.5);
     close(b.volume(), 0.3);
@@ -165,7 +262,10 @@ describe("Breather", () => {
     b.update(0.5);
     close(b.volume(), 0.25);
     b.update(1.0);
-    const ends = b.drainEvents().filter((e) => e.type === "cycle_end").map((e) => e.time);
+    const ends = b
+      .drainEvents()
+      .filter((e) => e.type === "cycle_end")
+      .map((e) => e.time);
     expect(ends).toHaveLength(1);
     close(ends[0], 2.5);
   });
@@ -175,9 +275,19 @@ describe("Breather", () => {
     b.update(1.0);
     b.setRate(30);
     b.update(3.0);
-    expect(b.drainEvents().filter((e) => e.type === "cycle_end").map((e) => e.time)).toEqual([4]);
+    expect(
+      b
+        .drainEvents()
+        .filter((e) => e.type === "cycle_end")
+        .map((e) => e.time),
+    ).toEqual([4]);
     b.update(2.0);
-    expect(b.drainEvents().filter((e) => e.type === "cycle_end").map((e) => e.time)).toEqual([6]);
+    expect(
+      b
+        .drainEvents()
+        .filter((e) => e.type === "cycle_end")
+        .map((e) => e.time),
+    ).toEqual([6]);
   });
 
   it("glides the depth when it is changed immediately", () => {
@@ -209,7 +319,12 @@ describe("Breather", () => {
     b.update(1.0);
     b.setPattern(affect("panic"), "immediate");
     close(b.volume(), 0.15);
-    expect(b.drainEvents().slice(-3).map((e) => e.type)).toEqual(["layer_popped", "layer_pushed", "inspiration_onset"]);
+    expect(
+      b
+        .drainEvents()
+        .slice(-3)
+        .map((e) => e.type),
+    ).toEqual(["layer_popped", "layer_pushed", "inspiration_onset"]);
     b.update(0.5);
     close(b.volume(), 0.2);
   });
@@ -230,7 +345,10 @@ describe("Breather", () => {
     const ends = (seed: number) => {
       const b = new Breather(loadPattern(raw), { seed });
       b.update(30.0);
-      return b.drainEvents().filter((e) => e.type === "cycle_end").map((e) => e.time);
+      return b
+        .drainEvents()
+        .filter((e) => e.type === "cycle_end")
+        .map((e) => e.time);
     };
     expect(ends(7)).toEqual(ends(7));
     expect(ends(7)).not.toEqual(ends(8));
@@ -281,7 +399,9 @@ describe("the TypeScript API", () => {
     });
     useLibrary(null);
     try {
-      expect(() => library()).toThrow(/no preset library loaded: call useLibrary\(loadLibrary\(affects, study\)\)/);
+      expect(() => library()).toThrow(
+        /no preset library loaded: call useLibrary\(loadLibrary\(affects, study\)\)/,
+      );
     } finally {
       useLibrary(installed);
     }

@@ -31,9 +31,7 @@ interface Scenarios {
   validation: ValidationCase[];
 }
 
-const doc: Scenarios | null = existsSync(FILE)
-  ? (JSON.parse(readFileSync(FILE, "utf8")) as Scenarios)
-  : null;
+const doc: Scenarios | null = existsSync(FILE) ? (JSON.parse(readFileSync(FILE, "utf8")) as Scenarios) : null;
 
 describe("differential scenarios file", () => {
   it(`exists (${FILE}; make it with python tools/differential/make_scenarios.py)`, () => {

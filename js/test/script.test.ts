@@ -256,11 +256,13 @@ describe("play", () => {
       'step 0 {"command":"set_rate","rate":500}: unexpected CommandError: rate: 500 is outside [1, 120] breaths/min',
     ]);
     expect(problems([{ command: "set_rate", rate: 500, error: "rate: too fast" }])).toEqual([
-      'step 0: raised "rate: 500 is outside [1, 120] breaths/min", expected "rate: too fast"',
+      'step 0: raised the message "rate: 500 is outside [1, 120] breaths/min", expected "rate: too fast"',
     ]);
     expect(
       problems([{ update: 1 }, { command: "set_rate", rate: 50, error: "no" }, { command: "x" }]),
-    ).toEqual(['step 1 {"command":"set_rate","rate":50,"error":"no"}: expected the error "no"']);
+    ).toEqual([
+      'step 1 {"command":"set_rate","rate":50,"error":"no"}: expected the error "no", nothing was raised',
+    ]);
     expect(problems([{ command: "set_depth" }])).toEqual([
       "step 0: TypeError: Cannot read properties of undefined (reading '0')",
     ]);

@@ -9,7 +9,10 @@ import { describe, expect, it } from "vitest";
 
 import { Breather, affect, loadPattern } from "../src/node.js";
 import {
-  MissingTargetsError, bindBreather, describeMorphTargets, findBreathingMeshes,
+  MissingTargetsError,
+  bindBreather,
+  describeMorphTargets,
+  findBreathingMeshes,
 } from "../src/three.js";
 
 /** A small box whose geometry has the named morph targets (each moves every vertex by +y). */
@@ -37,7 +40,9 @@ function messageOf(fn: () => unknown): string {
 }
 
 function quiet(): Breather {
-  return new Breather(loadPattern({ layers: [{ cycle: { kind: "linear" }, rate: 15, depth: [0.05, 0.25] }] }));
+  return new Breather(
+    loadPattern({ layers: [{ cycle: { kind: "linear" }, rate: 15, depth: [0.05, 0.25] }] }),
+  );
 }
 
 describe("respira/three", () => {
@@ -53,7 +58,10 @@ describe("respira/three", () => {
     expect(body.morphTargetDictionary).toEqual({ jawOpen: 0, breathChest: 1, smile: 2, breathBelly: 3 });
 
     const found = findBreathingMeshes(scene);
-    expect(found.map((m) => [m.mesh.name, m.chest, m.belly])).toEqual([["Body", 1, 3], ["Shirt", 1, 0]]);
+    expect(found.map((m) => [m.mesh.name, m.chest, m.belly])).toEqual([
+      ["Body", 1, 3],
+      ["Shirt", 1, 0],
+    ]);
 
     const warnings: string[] = [];
     const binding = bindBreather(quiet(), scene, { warn: (m) => warnings.push(m) });
@@ -65,7 +73,10 @@ describe("respira/three", () => {
     expect(body.morphTargetInfluences?.[3]).toBeCloseTo(0.15, 12);
     expect(body.morphTargetInfluences?.[0]).toBe(0);
     expect(body.morphTargetInfluences?.[2]).toBe(0);
-    expect(shirt.morphTargetInfluences).toEqual([body.morphTargetInfluences?.[3], body.morphTargetInfluences?.[1]]);
+    expect(shirt.morphTargetInfluences).toEqual([
+      body.morphTargetInfluences?.[3],
+      body.morphTargetInfluences?.[1],
+    ]);
     expect(eyes.morphTargetInfluences).toEqual([0]);
     binding.update(1.0); // the peak, 0.25
     expect(shirt.morphTargetInfluences?.[1]).toBeCloseTo(0.25, 12);
@@ -83,7 +94,11 @@ describe("respira/three", () => {
   });
 
   it("drives skinned meshes and meshes whose morph targets were added later", () => {
-    const skinned = meshWith("Skin", ["breathChest", "breathBelly"], THREE.SkinnedMesh as unknown as typeof THREE.Mesh);
+    const skinned = meshWith(
+      "Skin",
+      ["breathChest", "breathBelly"],
+      THREE.SkinnedMesh as unknown as typeof THREE.Mesh,
+    );
     const late = new THREE.Mesh(new THREE.BoxGeometry(), new THREE.MeshBasicMaterial());
     late.name = "Late";
     const base = late.geometry.getAttribute("position") as THREE.BufferAttribute;
@@ -107,21 +122,25 @@ describe("respira/three", () => {
     const binding = bindBreather(quiet(), body, { warn: (m) => warnings.push(m) });
     expect(binding.ok).toBe(true);
     expect(binding.missing).toEqual(["breathBelly"]);
-    expect(warnings).toEqual(['respira/three: no mesh under "Body" has breathBelly; that share of the breath is not shown']);
+    expect(warnings).toEqual([
+      'respira/three: no mesh under "Body" has breathBelly; that share of the breath is not shown',
+    ]);
   });
 
   it("refuses a model without breathing targets, saying what it has", () => {
     const scene = new THREE.Group();
     scene.name = "Robot";
     scene.add(meshWith("Head", ["blink", "smile"]), meshWith("Plain", []));
-    const message = 'respira/three: "Robot" has no breathing morph targets (breathChest, breathBelly) on any mesh; ' +
+    const message =
+      'respira/three: "Robot" has no breathing morph targets (breathChest, breathBelly) on any mesh; ' +
       'morph targets found: "Head" [blink, smile]; "Plain" [none]';
     expect(() => bindBreather(quiet(), scene)).toThrow(MissingTargetsError);
     expect(messageOf(() => bindBreather(quiet(), scene))).toBe(message);
     expect(describeMorphTargets(new THREE.Mesh())).toBe("no object under it has morph targets");
-    expect(messageOf(() => bindBreather(quiet(), new THREE.Mesh(new THREE.BoxGeometry()))))
-      .toBe('respira/three: "Mesh" has no breathing morph targets (breathChest, breathBelly) on any mesh; ' +
-        "no object under it has morph targets");
+    expect(messageOf(() => bindBreather(quiet(), new THREE.Mesh(new THREE.BoxGeometry())))).toBe(
+      'respira/three: "Mesh" has no breathing morph targets (breathChest, breathBelly) on any mesh; ' +
+        "no object under it has morph targets",
+    );
   });
 
   it("may only warn, or stay silent, and then binds nothing", () => {
@@ -139,6 +158,7 @@ describe("respira/three", () => {
     expect(silent.ok).toBe(false);
     expect(warnings).toHaveLength(1);
     expect(() => bindBreather(quiet(), scene, { onMissing: "loud" as never })).toThrow(
-      'onMissing: "loud" is not one of throw, warn, ignore');
+      'onMissing: "loud" is not one of throw, warn, ignore',
+    );
   });
 });

@@ -10,9 +10,27 @@ import { fileURLToPath } from "node:url";
 import { describe, expect, it } from "vitest";
 
 import {
-  Breather, CommandError, Cycle, INFINITE, Layer, Library, Pattern, PatternError, RespiraError, STATES,
-  UnknownNameError, affect, affects, gestures, loadLayer, loadLibrary, loadPattern, neutral, show,
-  state, type Gestures,
+  Breather,
+  CommandError,
+  Cycle,
+  INFINITE,
+  Layer,
+  Library,
+  Pattern,
+  PatternError,
+  RespiraError,
+  STATES,
+  UnknownNameError,
+  affect,
+  affects,
+  gestures,
+  loadLayer,
+  loadLibrary,
+  loadPattern,
+  neutral,
+  show,
+  state,
+  type Gestures,
 } from "../src/node.js";
 
 const GESTURES = gestures();
@@ -47,8 +65,16 @@ function layerProblems(raw: unknown, gestures: Gestures = GESTURES, path = "laye
 const linear = (fields: Raw = {}): Raw => ({ layers: [{ cycle: { kind: "linear" }, ...fields }] });
 const cycle = (fields: Raw): Raw => ({ layers: [{ cycle: fields }] });
 const frames = (...pairs: [unknown, unknown][]) => pairs.map(([time, volume]) => ({ time, volume }));
-const keyframed = (times: number[], kind = "keyframe", domain: string | null = null, fields: Raw = {}): Raw => {
-  const c: Raw = { kind, keyframes: frames(...times.map((t, i): [number, number] => [t, 0.1 + 0.1 * (i % 2)])) };
+const keyframed = (
+  times: number[],
+  kind = "keyframe",
+  domain: string | null = null,
+  fields: Raw = {},
+): Raw => {
+  const c: Raw = {
+    kind,
+    keyframes: frames(...times.map((t, i): [number, number] => [t, 0.1 + 0.1 * (i % 2)])),
+  };
   if (domain !== null) c["domain"] = domain;
   return { layers: [{ cycle: c, ...fields }] };
 };
@@ -58,28 +84,70 @@ const RANGE_CASES: [string, Raw, string][] = [
   ["rate below 1", linear({ rate: 0.5 }), "layers[0].rate: 0.5 is outside [1, 120] breaths/min"],
   ["rate above 120", linear({ rate: 200 }), "layers[0].rate: 200 is outside [1, 120] breaths/min"],
   ["rate negative", linear({ rate: -15 }), "layers[0].rate: -15 is outside [1, 120] breaths/min"],
-  ["keyframe volume above 1", cycle({ kind: "keyframe", keyframes: frames([0, 0.1], [0.5, 1.5], [1, 0.1]) }),
-    "layers[0].cycle.keyframes[1].volume: 1.5 is outside [0, 1]"],
-  ["keyframe volume below 0", cycle({ kind: "spline", keyframes: frames([0, -0.1], [1, 0.5]) }),
-    "layers[0].cycle.keyframes[0].volume: -0.1 is outside [0, 1]"],
+  [
+    "keyframe volume above 1",
+    cycle({ kind: "keyframe", keyframes: frames([0, 0.1], [0.5, 1.5], [1, 0.1]) }),
+    "layers[0].cycle.keyframes[1].volume: 1.5 is outside [0, 1]",
+  ],
+  [
+    "keyframe volume below 0",
+    cycle({ kind: "spline", keyframes: frames([0, -0.1], [1, 0.5]) }),
+    "layers[0].cycle.keyframes[0].volume: -0.1 is outside [0, 1]",
+  ],
   ["depth low below 0", linear({ depth: [-0.1, 0.2] }), "layers[0].depth[0]: -0.1 is outside [0, 1]"],
   ["depth high above 1", linear({ depth: [0.1, 1.2] }), "layers[0].depth[1]: 1.2 is outside [0, 1]"],
-  ["post-inspiratory pause above 30 s", cycle({ kind: "linear", post_inspiratory_pause: 31 }),
-    "layers[0].cycle.post_inspiratory_pause: 31 is outside [0, 30] s"],
-  ["post-expiratory pause negative", cycle({ kind: "sine", post_expiratory_pause: -1 }),
-    "layers[0].cycle.post_expiratory_pause: -1 is outside [0, 30] s"],
-  ["absolute keyframe time beyond 60 s",
+  [
+    "post-inspiratory pause above 30 s",
+    cycle({ kind: "linear", post_inspiratory_pause: 31 }),
+    "layers[0].cycle.post_inspiratory_pause: 31 is outside [0, 30] s",
+  ],
+  [
+    "post-expiratory pause negative",
+    cycle({ kind: "sine", post_expiratory_pause: -1 }),
+    "layers[0].cycle.post_expiratory_pause: -1 is outside [0, 30] s",
+  ],
+  [
+    "absolute keyframe time beyond 60 s",
     cycle({ kind: "keyframe", domain: "absolute", keyframes: frames([0, 0.1], [61, 0.5]) }),
-    "layers[0].cycle.keyframes[1].time: 61 is outside [0, 60] s"],
-  ["hold of 0 s", cycle({ kind: "hold", duration: 0 }), "layers[0].cycle.duration: 0 is outside [0.05, 60] s"],
-  ["hold shorter than 0.05 s", cycle({ kind: "hold", duration: 0.01 }), "layers[0].cycle.duration: 0.01 is outside [0.05, 60] s"],
-  ["hold beyond 60 s", cycle({ kind: "hold", duration: 60.5 }), "layers[0].cycle.duration: 60.5 is outside [0.05, 60] s"],
-  ["ie_ratio below 0.1", cycle({ kind: "linear", ie_ratio: 0.05 }), "layers[0].cycle.ie_ratio: 0.05 is outside [0.1, 10]"],
-  ["ie_ratio above 10", cycle({ kind: "sine", ie_ratio: 11 }), "layers[0].cycle.ie_ratio: 11 is outside [0.1, 10]"],
-  ["irregularity above 0.5", linear({ irregularity: 0.6 }), "layers[0].irregularity: 0.6 is outside [0, 0.5]"],
+    "layers[0].cycle.keyframes[1].time: 61 is outside [0, 60] s",
+  ],
+  [
+    "hold of 0 s",
+    cycle({ kind: "hold", duration: 0 }),
+    "layers[0].cycle.duration: 0 is outside [0.05, 60] s",
+  ],
+  [
+    "hold shorter than 0.05 s",
+    cycle({ kind: "hold", duration: 0.01 }),
+    "layers[0].cycle.duration: 0.01 is outside [0.05, 60] s",
+  ],
+  [
+    "hold beyond 60 s",
+    cycle({ kind: "hold", duration: 60.5 }),
+    "layers[0].cycle.duration: 60.5 is outside [0.05, 60] s",
+  ],
+  [
+    "ie_ratio below 0.1",
+    cycle({ kind: "linear", ie_ratio: 0.05 }),
+    "layers[0].cycle.ie_ratio: 0.05 is outside [0.1, 10]",
+  ],
+  [
+    "ie_ratio above 10",
+    cycle({ kind: "sine", ie_ratio: 11 }),
+    "layers[0].cycle.ie_ratio: 11 is outside [0.1, 10]",
+  ],
+  [
+    "irregularity above 0.5",
+    linear({ irregularity: 0.6 }),
+    "layers[0].irregularity: 0.6 is outside [0, 0.5]",
+  ],
   ["layer balance above 1", linear({ balance: 1.5 }), "layers[0].balance: 1.5 is outside [0, 1]"],
   ["pattern balance below 0", { balance: -0.5, ...linear() }, "balance: -0.5 is outside [0, 1]"],
-  ["relative time beyond 1", keyframed([0, 0.5, 1.5]), "layers[0].cycle.keyframes[2].time: 1.5 is outside [0, 1]"],
+  [
+    "relative time beyond 1",
+    keyframed([0, 0.5, 1.5]),
+    "layers[0].cycle.keyframes[2].time: 1.5 is outside [0, 1]",
+  ],
   ["negative time", keyframed([-0.5, 1]), "layers[0].cycle.keyframes[0].time: -0.5 is outside [0, 1]"],
 ];
 
@@ -100,22 +168,36 @@ describe("ranges", () => {
     ["Infinity", Infinity, 'layers[0].repeat: Infinity is not a whole number or "infinite"'],
   ];
   it.each(REPEATS)("bad repeat of an inner layer: %s", (_, value, message) => {
-    expect(problems({ layers: [{ cycle: { kind: "linear" }, repeat: value }, { cycle: { kind: "linear" } }] }))
-      .toEqual([message]);
+    expect(
+      problems({ layers: [{ cycle: { kind: "linear" }, repeat: value }, { cycle: { kind: "linear" } }] }),
+    ).toEqual([message]);
   });
 
   it("accepts the boundaries of every range", () => {
     const pattern = loadPattern({
       layers: [
-        { cycle: { kind: "linear", ie_ratio: 0.1, post_inspiratory_pause: 0, post_expiratory_pause: 30 },
-          rate: 1, depth: [0, 1], repeat: 1, balance: 0, irregularity: 0 },
-        { cycle: { kind: "sine", ie_ratio: 10, post_inspiratory_pause: 30 }, rate: 120, depth: [0.999, 1],
-          repeat: 1_000_000, balance: 1, irregularity: 0.5 },
+        {
+          cycle: { kind: "linear", ie_ratio: 0.1, post_inspiratory_pause: 0, post_expiratory_pause: 30 },
+          rate: 1,
+          depth: [0, 1],
+          repeat: 1,
+          balance: 0,
+          irregularity: 0,
+        },
+        {
+          cycle: { kind: "sine", ie_ratio: 10, post_inspiratory_pause: 30 },
+          rate: 120,
+          depth: [0.999, 1],
+          repeat: 1_000_000,
+          balance: 1,
+          irregularity: 0.5,
+        },
         { cycle: { kind: "hold", duration: 60 }, repeat: 2.0 },
         { cycle: { kind: "hold", duration: 0.05 } },
         { cycle: { kind: "keyframe", domain: "absolute", keyframes: frames([0, 0], [60, 1]) } },
         { cycle: { kind: "spline", keyframes: frames([0, 1], [1, 0]) }, repeat: "infinite" },
-      ], balance: 1,
+      ],
+      balance: 1,
     });
     expect(pattern.layers.map((l) => l.rate).slice(0, 2)).toEqual([1, 120]);
     expect(pattern.layers.map((l) => l.repeat)).toEqual([1, 1_000_000, 2, 1, 1, INFINITE]);
@@ -127,21 +209,36 @@ describe("ranges", () => {
 // ----- §7 ordering, fields that do not apply, layer order ----------------------------------------
 describe("keyframe ordering", () => {
   it("gives the example message of the model", () => {
-    expect(problems({ layers: [
-      { cycle: { kind: "linear" }, repeat: 2 },
-      { cycle: { kind: "keyframe", keyframes: frames([0, 0.1], [0.2, 0.3], [0.5, 0.2], [0.4, 0.25], [1, 0.1]) } },
-    ] })).toEqual(["layers[1].cycle.keyframes[3].time: 0.4 is before 0.5"]);
+    expect(
+      problems({
+        layers: [
+          { cycle: { kind: "linear" }, repeat: 2 },
+          {
+            cycle: {
+              kind: "keyframe",
+              keyframes: frames([0, 0.1], [0.2, 0.3], [0.5, 0.2], [0.4, 0.25], [1, 0.1]),
+            },
+          },
+        ],
+      }),
+    ).toEqual(["layers[1].cycle.keyframes[3].time: 0.4 is before 0.5"]);
   });
   it("reports duplicates, first and last times", () => {
     expect(problems(keyframed([0, 0.5, 0.5, 1]))).toEqual([
-      "layers[0].cycle.keyframes[2].time: 0.5 repeats the time of keyframes[1]"]);
+      "layers[0].cycle.keyframes[2].time: 0.5 repeats the time of keyframes[1]",
+    ]);
     expect(problems(keyframed([0, 0], "keyframe", "absolute"))).toEqual([
-      "layers[0].cycle.keyframes[1].time: 0 repeats the time of keyframes[0]"]);
+      "layers[0].cycle.keyframes[1].time: 0 repeats the time of keyframes[0]",
+    ]);
     expect(problems(keyframed([0.5, 2], "keyframe", "absolute"))).toEqual([
-      "layers[0].cycle.keyframes[0].time: 0.5 must be 0 (a cycle starts at the onset of inspiration)"]);
+      "layers[0].cycle.keyframes[0].time: 0.5 must be 0 (a cycle starts at the onset of inspiration)",
+    ]);
     expect(problems(keyframed([0, 0.4, 0.9], "spline"))).toEqual([
-      "layers[0].cycle.keyframes[2].time: 0.9 must be 1 (the end of a relative cycle)"]);
-    expect(problems(keyframed([0, 7, 0.5, 1]))).toEqual(["layers[0].cycle.keyframes[1].time: 7 is outside [0, 1]"]);
+      "layers[0].cycle.keyframes[2].time: 0.9 must be 1 (the end of a relative cycle)",
+    ]);
+    expect(problems(keyframed([0, 7, 0.5, 1]))).toEqual([
+      "layers[0].cycle.keyframes[1].time: 7 is outside [0, 1]",
+    ]);
     expect(problems(keyframed([0.2, 0.1, 0.1, 0.8]))).toEqual([
       "layers[0].cycle.keyframes[0].time: 0.2 must be 0 (a cycle starts at the onset of inspiration)",
       "layers[0].cycle.keyframes[1].time: 0.1 is before 0.2",
@@ -151,10 +248,14 @@ describe("keyframe ordering", () => {
   });
   it("refuses knots closer than 0.001 and absolute cycles shorter than 0.05 s", () => {
     expect(problems(keyframed([0, 0.5, 0.5005, 1]))).toEqual([
-      "layers[0].cycle.keyframes[2].time: 0.5005 is less than 0.001 after 0.5"]);
+      "layers[0].cycle.keyframes[2].time: 0.5005 is less than 0.001 after 0.5",
+    ]);
     expect(problems(keyframed([0, 0.01, 0.02], "keyframe", "absolute"))).toEqual([
-      "layers[0].cycle.keyframes[2].time: 0.02 is shorter than the shortest cycle (0.05 s)"]);
-    expect(loadPattern(keyframed([0, 0.001, 0.05], "keyframe", "absolute")).layers[0].cycle.length).toBe(0.05);
+      "layers[0].cycle.keyframes[2].time: 0.02 is shorter than the shortest cycle (0.05 s)",
+    ]);
+    expect(loadPattern(keyframed([0, 0.001, 0.05], "keyframe", "absolute")).layers[0].cycle.length).toBe(
+      0.05,
+    );
   });
   it("lets the absolute last time set the length", () => {
     expect(loadPattern(keyframed([0, 0.7, 2.5], "keyframe", "absolute")).layers[0].cycle.length).toBe(2.5);
@@ -164,47 +265,93 @@ describe("keyframe ordering", () => {
 describe("fields that do not apply, layer order, gestures", () => {
   it("refuses a rate on an absolute cycle and unused fields of a hold", () => {
     expect(problems(keyframed([0, 1, 2], "keyframe", "absolute", { rate: 20 }))).toEqual([
-      "layers[0].rate: not used by an absolute cycle (its keyframe times set the rate)"]);
-    expect(problems({ layers: [{ cycle: { kind: "hold", duration: 1 }, rate: 10, depth: [0.1, 0.2], repeat: 1,
-      balance: 0.5, irregularity: 0.1 }, { cycle: { kind: "linear" } }] })).toEqual([
+      "layers[0].rate: not used by an absolute cycle (its keyframe times set the rate)",
+    ]);
+    expect(
+      problems({
+        layers: [
+          {
+            cycle: { kind: "hold", duration: 1 },
+            rate: 10,
+            depth: [0.1, 0.2],
+            repeat: 1,
+            balance: 0.5,
+            irregularity: 0.1,
+          },
+          { cycle: { kind: "linear" } },
+        ],
+      }),
+    ).toEqual([
       "layers[0].rate: not used by a hold",
       "layers[0].depth: not used by a hold (it keeps the volume it starts from)",
       "layers[0].irregularity: not used by a hold",
     ]);
   });
   it.each([
-    [[0.1], "[0.1]"], [[0.1, 0.2, 0.3], "[0.1, 0.2, 0.3]"], [[], "[]"], ["0.05-0.25", '"0.05-0.25"'],
-    [null, "null"], [{ low: 0.1, high: 0.2 }, "an object"], [0.2, "0.2"],
-    [[0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7], "a list of 7"], [[[0.1, 0.2]], "a list of 1"],
+    [[0.1], "[0.1]"],
+    [[0.1, 0.2, 0.3], "[0.1, 0.2, 0.3]"],
+    [[], "[]"],
+    ["0.05-0.25", '"0.05-0.25"'],
+    [null, "null"],
+    [{ low: 0.1, high: 0.2 }, "an object"],
+    [0.2, "0.2"],
+    [[0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7], "a list of 7"],
+    [[[0.1, 0.2]], "a list of 1"],
   ])("depth %j must be a pair", (depth, shown) => {
     expect(problems(linear({ depth }))).toEqual([`layers[0].depth: ${shown} is not a [low, high] pair`]);
   });
   it("wants a rising depth of numbers", () => {
-    expect(problems(linear({ depth: [0.3, 0.2] }))).toEqual(["layers[0].depth: [0.3, 0.2] must rise (low < high)"]);
+    expect(problems(linear({ depth: [0.3, 0.2] }))).toEqual([
+      "layers[0].depth: [0.3, 0.2] must rise (low < high)",
+    ]);
     expect(problems(linear({ depth: ["0.1", null] }))).toEqual([
-      'layers[0].depth[0]: "0.1" is not a number', "layers[0].depth[1]: null is not a number"]);
+      'layers[0].depth[0]: "0.1" is not a number',
+      "layers[0].depth[1]: null is not a number",
+    ]);
   });
   it("refuses infinite inner layers and ending last layers", () => {
-    expect(problems({ layers: [{ cycle: { kind: "linear" }, repeat: "infinite" }, { cycle: { kind: "sine" } },
-      { cycle: { kind: "linear" } }] })).toEqual([
-      'layers[0].repeat: "infinite" hides the layers after it (layers[1] would never play)']);
+    expect(
+      problems({
+        layers: [
+          { cycle: { kind: "linear" }, repeat: "infinite" },
+          { cycle: { kind: "sine" } },
+          { cycle: { kind: "linear" } },
+        ],
+      }),
+    ).toEqual(['layers[0].repeat: "infinite" hides the layers after it (layers[1] would never play)']);
     expect(problems(linear({ repeat: 3 }))).toEqual([
-      'layers[0].repeat: 3 ends the pattern: the last layer must repeat "infinite"']);
+      'layers[0].repeat: 3 ends the pattern: the last layer must repeat "infinite"',
+    ]);
     expect(problems(linear({ repeat: 0 }))).toEqual(["layers[0].repeat: 0 is outside [1, 1000000]"]);
   });
   it("names unknown gestures and lists the known ones", () => {
     const raw = { layers: [{ gesture: "hiccup" }, { cycle: { kind: "linear" } }] };
     expect(problems(raw)).toEqual([`layers[0].gesture: "hiccup" is not a gesture (one of ${GESTURE_LIST})`]);
-    expect(problems(raw, new Map([["cough", []]]))).toEqual(['layers[0].gesture: "hiccup" is not a gesture (one of cough)']);
-    expect(problems(raw, null)).toEqual(['layers[0].gesture: "hiccup" is not a gesture (no gestures were given)']);
-    for (const [name, shown] of [[3, "3"], [null, "null"], [true, "true"], [["sigh"], '["sigh"]'], [{ name: "sigh" }, "an object"],
-      ["constructor", '"constructor"'], ["__proto__", '"__proto__"']] as [unknown, string][]) {
+    expect(problems(raw, new Map([["cough", []]]))).toEqual([
+      'layers[0].gesture: "hiccup" is not a gesture (one of cough)',
+    ]);
+    expect(problems(raw, null)).toEqual([
+      'layers[0].gesture: "hiccup" is not a gesture (no gestures were given)',
+    ]);
+    for (const [name, shown] of [
+      [3, "3"],
+      [null, "null"],
+      [true, "true"],
+      [["sigh"], '["sigh"]'],
+      [{ name: "sigh" }, "an object"],
+      ["constructor", '"constructor"'],
+      ["__proto__", '"__proto__"'],
+    ] as [unknown, string][]) {
       expect(problems({ layers: [{ gesture: name }, { cycle: { kind: "linear" } }] })).toEqual([
-        `layers[0].gesture: ${shown} is not a gesture (one of ${GESTURE_LIST})`]);
+        `layers[0].gesture: ${shown} is not a gesture (one of ${GESTURE_LIST})`,
+      ]);
     }
     expect(problems({ layers: [{ cycle: { kind: "linear" }, repeat: 1 }, { gesture: "sigh" }] })).toEqual([
-      "layers[1]: a gesture cannot be the last layer (it ends; the last layer repeats forever)"]);
-    expect(problems({ layers: [{ gesture: "sigh", repeat: "infinite", rate: 3 }, { cycle: { kind: "linear" } }] })).toEqual([
+      "layers[1]: a gesture cannot be the last layer (it ends; the last layer repeats forever)",
+    ]);
+    expect(
+      problems({ layers: [{ gesture: "sigh", repeat: "infinite", rate: 3 }, { cycle: { kind: "linear" } }] }),
+    ).toEqual([
       "layers[0].repeat: unknown field (expected one of gesture)",
       "layers[0].rate: unknown field (expected one of gesture)",
     ]);
@@ -220,16 +367,32 @@ describe("fields that do not apply, layer order, gestures", () => {
 describe("unknown, missing and mistyped fields", () => {
   it("names unknown fields and what was expected", () => {
     expect(problems({ colour: "blue", ...linear() })).toEqual([
-      "colour: unknown field (expected one of name, description, balance, layers)"]);
-    expect(problems(linear({ Rate: 3 }))).toEqual([`layers[0].Rate: unknown field (expected one of ${LAYER_FIELDS})`]);
+      "colour: unknown field (expected one of name, description, balance, layers)",
+    ]);
+    expect(problems(linear({ Rate: 3 }))).toEqual([
+      `layers[0].Rate: unknown field (expected one of ${LAYER_FIELDS})`,
+    ]);
     expect(problems(cycle({ kind: "hold", duration: 1, post_inspiratory_pause: 1 }))).toEqual([
-      "layers[0].cycle.post_inspiratory_pause: unknown field (expected one of kind, duration)"]);
+      "layers[0].cycle.post_inspiratory_pause: unknown field (expected one of kind, duration)",
+    ]);
     expect(problems(linear({ constructor: 1 }))).toEqual([
-      `layers[0].constructor: unknown field (expected one of ${LAYER_FIELDS})`]);
+      `layers[0].constructor: unknown field (expected one of ${LAYER_FIELDS})`,
+    ]);
   });
-  it.each([["square", '"square"'], ["Linear", '"Linear"'], [3, "3"], [null, "null"], [false, "false"],
-    [["linear"], '["linear"]'], [{}, "an object"], ["", '""'], ["toString", '"toString"']])("kind %j", (kind, shown) => {
-    expect(problems(cycle({ kind, rate: 2 }))).toEqual([`layers[0].cycle.kind: ${shown} is not one of ${KINDS}`]);
+  it.each([
+    ["square", '"square"'],
+    ["Linear", '"Linear"'],
+    [3, "3"],
+    [null, "null"],
+    [false, "false"],
+    [["linear"], '["linear"]'],
+    [{}, "an object"],
+    ["", '""'],
+    ["toString", '"toString"'],
+  ])("kind %j", (kind, shown) => {
+    expect(problems(cycle({ kind, rate: 2 }))).toEqual([
+      `layers[0].cycle.kind: ${shown} is not one of ${KINDS}`,
+    ]);
   });
   it("checks the rest of a layer whose kind is unknown", () => {
     expect(problems({ layers: [{ cycle: { kind: "square" }, rate: 500, depth: [0.5, 0.1] }] })).toEqual([
@@ -247,9 +410,13 @@ describe("unknown, missing and mistyped fields", () => {
   it("reports missing fields", () => {
     expect(problems({})).toEqual(["layers: missing (a pattern needs at least one layer)"]);
     expect(problems({ layers: [{}] })).toEqual(["layers[0].cycle: missing"]);
-    expect(problems({ layers: [{ cycle: {} }] })).toEqual([`layers[0].cycle.kind: missing (one of ${KINDS})`]);
+    expect(problems({ layers: [{ cycle: {} }] })).toEqual([
+      `layers[0].cycle.kind: missing (one of ${KINDS})`,
+    ]);
     expect(problems(cycle({ kind: "hold" }))).toEqual(["layers[0].cycle.duration: missing (seconds)"]);
-    expect(problems(cycle({ kind: "keyframe" }))).toEqual(["layers[0].cycle.keyframes: missing (a list of {time, volume})"]);
+    expect(problems(cycle({ kind: "keyframe" }))).toEqual([
+      "layers[0].cycle.keyframes: missing (a list of {time, volume})",
+    ]);
     expect(problems(cycle({ kind: "keyframe", keyframes: [{ time: 0 }, { volume: 0.2 }, {}] }))).toEqual([
       "layers[0].cycle.keyframes[0].volume: missing",
       "layers[0].cycle.keyframes[1].time: missing",
@@ -263,67 +430,142 @@ describe("unknown, missing and mistyped fields", () => {
       "layers[0].repeat: 0 is outside [1, 1000000]",
     ]);
   });
-  it.each([[[1, 2], "[1, 2]"], ["linear", '"linear"'], [null, "null"], [3, "3"], [true, "true"],
-    [[{ layers: [] }], "a list of 1"], [undefined, "undefined"], [new Map(), "Map"]])("a pattern must be an object: %j", (raw, shown) => {
+  it.each([
+    [[1, 2], "[1, 2]"],
+    ["linear", '"linear"'],
+    [null, "null"],
+    [3, "3"],
+    [true, "true"],
+    [[{ layers: [] }], "a list of 1"],
+    [undefined, "undefined"],
+    [new Map(), "Map"],
+  ])("a pattern must be an object: %j", (raw, shown) => {
     expect(problems(raw)).toEqual([`pattern: ${shown} is not an object`]);
   });
-  it.each([[[], "[]"], [{}, "an object"], [null, "null"], ["neutral", '"neutral"'], [1, "1"]])(
-    "layers must be a non-empty list: %j", (layers, shown) => {
-      expect(problems({ layers })).toEqual([`layers: ${shown} is not a non-empty list of layers`]);
-    });
-  it.each([["15", '"15"'], [true, "true"], [false, "false"], [null, "null"], [[15], "[15]"],
-    [{ bpm: 15 }, "an object"], ["", '""'], [[], "[]"]])("a number of the wrong type: %j", (value, shown) => {
+  it.each([
+    [[], "[]"],
+    [{}, "an object"],
+    [null, "null"],
+    ["neutral", '"neutral"'],
+    [1, "1"],
+  ])("layers must be a non-empty list: %j", (layers, shown) => {
+    expect(problems({ layers })).toEqual([`layers: ${shown} is not a non-empty list of layers`]);
+  });
+  it.each([
+    ["15", '"15"'],
+    [true, "true"],
+    [false, "false"],
+    [null, "null"],
+    [[15], "[15]"],
+    [{ bpm: 15 }, "an object"],
+    ["", '""'],
+    [[], "[]"],
+  ])("a number of the wrong type: %j", (value, shown) => {
     expect(problems(linear({ rate: value }))).toEqual([`layers[0].rate: ${shown} is not a number`]);
     expect(problems({ balance: value, ...linear() })).toEqual([`balance: ${shown} is not a number`]);
-    expect(problems(cycle({ kind: "hold", duration: value }))).toEqual([`layers[0].cycle.duration: ${shown} is not a number`]);
-    expect(problems(cycle({ kind: "keyframe", keyframes: [{ time: 0, volume: 0.1 }, { time: value, volume: 0.2 }] })))
-      .toEqual([`layers[0].cycle.keyframes[1].time: ${shown} is not a number`]);
+    expect(problems(cycle({ kind: "hold", duration: value }))).toEqual([
+      `layers[0].cycle.duration: ${shown} is not a number`,
+    ]);
+    expect(
+      problems(
+        cycle({
+          kind: "keyframe",
+          keyframes: [
+            { time: 0, volume: 0.1 },
+            { time: value, volume: 0.2 },
+          ],
+        }),
+      ),
+    ).toEqual([`layers[0].cycle.keyframes[1].time: ${shown} is not a number`]);
   });
   it("wants a list of keyframe objects", () => {
-    expect(problems(cycle({ kind: "keyframe", keyframes: [[0, 0.1], { time: 0.5, volume: 0.3 }, 1, { time: 1, volume: 0 }] })))
-      .toEqual([
-        "layers[0].cycle.keyframes[0]: [0, 0.1] is not a {time, volume} object",
-        "layers[0].cycle.keyframes[2]: 1 is not a {time, volume} object",
-      ]);
+    expect(
+      problems(
+        cycle({
+          kind: "keyframe",
+          keyframes: [[0, 0.1], { time: 0.5, volume: 0.3 }, 1, { time: 1, volume: 0 }],
+        }),
+      ),
+    ).toEqual([
+      "layers[0].cycle.keyframes[0]: [0, 0.1] is not a {time, volume} object",
+      "layers[0].cycle.keyframes[2]: 1 is not a {time, volume} object",
+    ]);
     expect(problems(cycle({ kind: "spline", keyframes: [{ time: 0, volume: 0 }] }))).toEqual([
-      "layers[0].cycle.keyframes: a list of 1 is not a list of at least 2 keyframes"]);
+      "layers[0].cycle.keyframes: a list of 1 is not a list of at least 2 keyframes",
+    ]);
   });
 });
 
 // ----- NaN, infinities, formatting -----------------------------------------------------------------
 describe("non-finite numbers and the formatting of values", () => {
-  it.each([[NaN, "NaN"], [Infinity, "Infinity"], [-Infinity, "-Infinity"], [JSON.parse("1e400"), "Infinity"]])(
-    "%s", (x, shown) => {
-      expect(problems({ balance: x, layers: [{ cycle: { kind: "linear", ie_ratio: x, post_inspiratory_pause: x },
-        rate: x, depth: [x, 0.3], repeat: x, balance: x, irregularity: x }] })).toEqual([
-        `balance: ${shown} is not a finite number`,
-        `layers[0].cycle.ie_ratio: ${shown} is not a finite number`,
-        `layers[0].cycle.post_inspiratory_pause: ${shown} is not a finite number`,
-        `layers[0].rate: ${shown} is not a finite number`,
-        `layers[0].depth[0]: ${shown} is not a finite number`,
-        `layers[0].repeat: ${shown} is not a whole number or "infinite"`,
-        `layers[0].balance: ${shown} is not a finite number`,
-        `layers[0].irregularity: ${shown} is not a finite number`,
-      ]);
-    });
+  it.each([
+    [NaN, "NaN"],
+    [Infinity, "Infinity"],
+    [-Infinity, "-Infinity"],
+    [JSON.parse("1e400"), "Infinity"],
+  ])("%s", (x, shown) => {
+    expect(
+      problems({
+        balance: x,
+        layers: [
+          {
+            cycle: { kind: "linear", ie_ratio: x, post_inspiratory_pause: x },
+            rate: x,
+            depth: [x, 0.3],
+            repeat: x,
+            balance: x,
+            irregularity: x,
+          },
+        ],
+      }),
+    ).toEqual([
+      `balance: ${shown} is not a finite number`,
+      `layers[0].cycle.ie_ratio: ${shown} is not a finite number`,
+      `layers[0].cycle.post_inspiratory_pause: ${shown} is not a finite number`,
+      `layers[0].rate: ${shown} is not a finite number`,
+      `layers[0].depth[0]: ${shown} is not a finite number`,
+      `layers[0].repeat: ${shown} is not a whole number or "infinite"`,
+      `layers[0].balance: ${shown} is not a finite number`,
+      `layers[0].irregularity: ${shown} is not a finite number`,
+    ]);
+  });
   it("reads integers too large for a double as infinite, as JSON.parse does", () => {
     const huge = "1" + "0".repeat(400);
-    expect(problems(JSON.parse(`{"layers": [{"cycle": {"kind": "hold", "duration": ${huge}}, "repeat": ${huge}},` +
-      ` {"cycle": {"kind": "linear"}, "rate": -${huge}}]}`))).toEqual([
+    expect(
+      problems(
+        JSON.parse(
+          `{"layers": [{"cycle": {"kind": "hold", "duration": ${huge}}, "repeat": ${huge}},` +
+            ` {"cycle": {"kind": "linear"}, "rate": -${huge}}]}`,
+        ),
+      ),
+    ).toEqual([
       "layers[0].cycle.duration: Infinity is not a finite number",
       'layers[0].repeat: Infinity is not a whole number or "infinite"',
       "layers[1].rate: -Infinity is not a finite number",
     ]);
   });
-  it.each([[200.0, "200"], [0.1 + 0.2, "0.30000000000000004"], [1e-7, "1e-7"], [0.000001, "0.000001"],
-    [120.00000000000001, "120.00000000000001"], [-0.0, "0"], [1e21, "1e+21"], [123456789.125, "123456789.125"],
-    [5e-324, "5e-324"], [1.7976931348623157e308, "1.7976931348623157e+308"], [2 ** 53 + 1, "9007199254740992"]])(
-    "shows %s as ECMAScript does", (rate, shown) => {
-      expect(problems(linear({ rate }))).toEqual([`layers[0].rate: ${shown} is outside [1, 120] breaths/min`]);
-    });
+  it.each([
+    [200.0, "200"],
+    [0.1 + 0.2, "0.30000000000000004"],
+    [1e-7, "1e-7"],
+    [0.000001, "0.000001"],
+    [120.00000000000001, "120.00000000000001"],
+    [-0.0, "0"],
+    [1e21, "1e+21"],
+    [123456789.125, "123456789.125"],
+    [5e-324, "5e-324"],
+    [1.7976931348623157e308, "1.7976931348623157e+308"],
+    [2 ** 53 + 1, "9007199254740992"],
+  ])("shows %s as ECMAScript does", (rate, shown) => {
+    expect(problems(linear({ rate }))).toEqual([`layers[0].rate: ${shown} is outside [1, 120] breaths/min`]);
+  });
   it("shows strings as JSON, lists and objects briefly", () => {
-    expect(problems(cycle({ kind: 'Li"né\\ar' }))).toEqual([`layers[0].cycle.kind: "Li\\"né\\\\ar" is not one of ${KINDS}`]);
-    expect(problems(cycle({ kind: "tab\there" }))).toEqual([`layers[0].cycle.kind: "tab\\there" is not one of ${KINDS}`]);
+    expect(problems(cycle({ kind: 'Li"né\\ar' }))).toEqual([
+      `layers[0].cycle.kind: "Li\\"né\\\\ar" is not one of ${KINDS}`,
+    ]);
+    expect(problems(cycle({ kind: "tab\there" }))).toEqual([
+      `layers[0].cycle.kind: "tab\\there" is not one of ${KINDS}`,
+    ]);
     expect(show([0.05, 0.25])).toBe("[0.05, 0.25]");
     expect(show([1, "a", null, true])).toBe('[1, "a", null, true]');
     expect(show([1, 2, 3, 4, 5, 6, 7])).toBe("a list of 7");
@@ -335,16 +577,33 @@ describe("non-finite numbers and the formatting of values", () => {
 // ----- order of problems, paths -------------------------------------------------------------------
 describe("document order and paths", () => {
   it("reports every problem in document order", () => {
-    expect(problems({
-      name: 1, balance: 2, extra: true,
-      layers: [
-        { cycle: { kind: "keyframe", keyframes: [{ time: 0.2, volume: 0.1 }, { time: 0.1, volume: 1.2 }, { time: 0.9, volume: 0.1 }],
-          post_expiratory_pause: 40 }, rate: 0, repeat: "infinite", balance: 3, irregularity: 1 },
-        { gesture: "nope" },
-        "oops",
-        { cycle: { kind: "linear", ie_ratio: 20 }, depth: [0.4, 0.2], repeat: 5 },
-      ],
-    })).toEqual([
+    expect(
+      problems({
+        name: 1,
+        balance: 2,
+        extra: true,
+        layers: [
+          {
+            cycle: {
+              kind: "keyframe",
+              keyframes: [
+                { time: 0.2, volume: 0.1 },
+                { time: 0.1, volume: 1.2 },
+                { time: 0.9, volume: 0.1 },
+              ],
+              post_expiratory_pause: 40,
+            },
+            rate: 0,
+            repeat: "infinite",
+            balance: 3,
+            irregularity: 1,
+          },
+          { gesture: "nope" },
+          "oops",
+          { cycle: { kind: "linear", ie_ratio: 20 }, depth: [0.4, 0.2], repeat: 5 },
+        ],
+      }),
+    ).toEqual([
       "extra: unknown field (expected one of name, description, balance, layers)",
       "name: 1 is not a string",
       "balance: 2 is outside [0, 1]",
@@ -365,24 +624,48 @@ describe("document order and paths", () => {
     ]);
   });
   it("checks layer fields in their documented order", () => {
-    expect(layerProblems({ irregularity: 9, balance: 9, repeat: 0, depth: 9, rate: 0, cycle: { kind: "x" }, name: 9, zzz: 1 }))
-      .toEqual([
-        `layer.zzz: unknown field (expected one of ${LAYER_FIELDS})`,
-        "layer.name: 9 is not a string",
-        `layer.cycle.kind: "x" is not one of ${KINDS}`,
-        "layer.rate: 0 is outside [1, 120] breaths/min",
-        "layer.depth: 9 is not a [low, high] pair",
-        "layer.repeat: 0 is outside [1, 1000000]",
-        "layer.balance: 9 is outside [0, 1]",
-        "layer.irregularity: 9 is outside [0, 0.5]",
-      ]);
+    expect(
+      layerProblems({
+        irregularity: 9,
+        balance: 9,
+        repeat: 0,
+        depth: 9,
+        rate: 0,
+        cycle: { kind: "x" },
+        name: 9,
+        zzz: 1,
+      }),
+    ).toEqual([
+      `layer.zzz: unknown field (expected one of ${LAYER_FIELDS})`,
+      "layer.name: 9 is not a string",
+      `layer.cycle.kind: "x" is not one of ${KINDS}`,
+      "layer.rate: 0 is outside [1, 120] breaths/min",
+      "layer.depth: 9 is not a [low, high] pair",
+      "layer.repeat: 0 is outside [1, 1000000]",
+      "layer.balance: 9 is outside [0, 1]",
+      "layer.irregularity: 9 is outside [0, 0.5]",
+    ]);
   });
   it("prefixes paths", () => {
-    expect(layerProblems({ cycle: { kind: "hold" } }, GESTURES, "push")).toEqual(["push.cycle.duration: missing (seconds)"]);
+    expect(layerProblems({ cycle: { kind: "hold" } }, GESTURES, "push")).toEqual([
+      "push.cycle.duration: missing (seconds)",
+    ]);
     const where = "states.pain.pattern";
     expect(problems(3, GESTURES, where)).toEqual([`${where}: 3 is not an object`]);
-    expect(problems({ balance: 7, foo: 1, layers: [{ cycle: { kind: "keyframe", keyframes: frames([0, 0], [0.5, 0.3], [0.3, 0.2], [1, 0]) } },
-      { gesture: "sigh" }] }, GESTURES, where)).toEqual([
+    expect(
+      problems(
+        {
+          balance: 7,
+          foo: 1,
+          layers: [
+            { cycle: { kind: "keyframe", keyframes: frames([0, 0], [0.5, 0.3], [0.3, 0.2], [1, 0]) } },
+            { gesture: "sigh" },
+          ],
+        },
+        GESTURES,
+        where,
+      ),
+    ).toEqual([
       `${where}.foo: unknown field (expected one of name, description, balance, layers)`,
       `${where}.balance: 7 is outside [0, 1]`,
       `${where}.layers[0].cycle.keyframes[2].time: 0.3 is before 0.5`,
@@ -435,14 +718,17 @@ describe("the preset library", () => {
     const bad = readSpec("affects.json") as any; // eslint-disable-line @typescript-eslint/no-explicit-any
     bad.neutral.layers[0].depth = [0.25, 0.05];
     expect(() => loadLibrary(bad, readSpec("study.json"))).toThrow(
-      "neutral.layers[0].depth: [0.25, 0.05] must rise (low < high)");
+      "neutral.layers[0].depth: [0.25, 0.05] must rise (low < high)",
+    );
     expect(loadLibrary(readSpec("affects.json"), readSpec("study.json"))).toBeInstanceOf(Library);
   });
 });
 
 // ----- commands --------------------------------------------------------------------------------------
 function quiet(): Breather {
-  return new Breather(loadPattern({ layers: [{ name: "quiet", cycle: { kind: "linear" }, rate: 15, depth: [0.05, 0.25] }] }));
+  return new Breather(
+    loadPattern({ layers: [{ name: "quiet", cycle: { kind: "linear" }, rate: 15, depth: [0.05, 0.25] }] }),
+  );
 }
 
 function refused(fn: () => void): string {
@@ -469,7 +755,10 @@ describe("refused commands", () => {
       [() => b.setRate(200), "rate: 200 is outside [1, 120] breaths/min"],
       [() => any["setRate"].call(b, "fast"), 'rate: "fast" is not a finite number'],
       [() => any["setRate"].call(b, true), "rate: true is not a finite number"],
-      [() => any["setRate"].call(b, 30, "later"), 'transition: "later" is not one of at_cycle_end, immediate'],
+      [
+        () => any["setRate"].call(b, 30, "later"),
+        'transition: "later" is not one of at_cycle_end, immediate',
+      ],
       [() => b.setDepth(0.3, 0.2), "depth: [0.3, 0.2] must rise (low < high)"],
       [() => b.setDepth(-0.1, 0.2), "depth[0]: -0.1 is outside [0, 1]"],
       [() => b.setDepth(0.1, 1.5), "depth[1]: 1.5 is outside [0, 1]"],
@@ -478,11 +767,19 @@ describe("refused commands", () => {
       [() => b.setBalance(1.5), "balance: 1.5 is outside [0, 1]"],
       [() => b.setBalance(0.2, -1), "ramp: -1 is outside [0.05, 60] s"],
       [() => b.push([]), "push: expected a Layer or a non-empty sequence of Layers"],
-      [() => any["push"].call(b, [{ cycle: {} }]), "push: expected a Layer or a non-empty sequence of Layers"],
-      [() => any["push"].call(b, loadLayer({ cycle: { kind: "hold", duration: 1 } }), "soon"),
-        'transition: "soon" is not one of at_cycle_end, immediate'],
+      [
+        () => any["push"].call(b, [{ cycle: {} }]),
+        "push: expected a Layer or a non-empty sequence of Layers",
+      ],
+      [
+        () => any["push"].call(b, loadLayer({ cycle: { kind: "hold", duration: 1 } }), "soon"),
+        'transition: "soon" is not one of at_cycle_end, immediate',
+      ],
       [() => b.gesture("sneeze"), 'gesture: "sneeze" is not one of laugh, sigh, startle, yawn'],
-      [() => any["gesture"].call(b, "sigh", "now"), 'transition: "now" is not one of at_cycle_end, immediate'],
+      [
+        () => any["gesture"].call(b, "sigh", "now"),
+        'transition: "now" is not one of at_cycle_end, immediate',
+      ],
       [() => b.suspend(0), "seconds: 0 is outside [0.05, 60] s"],
       [() => b.suspend(61), "seconds: 61 is outside [0.05, 60] s"],
       [() => b.suspend(-1), "seconds: -1 is outside [0.05, 60] s"],
@@ -493,7 +790,10 @@ describe("refused commands", () => {
       [() => any["update"].call(b, "0.1"), 'dt: "0.1" is outside [0, 3600] s'],
       [() => any["update"].call(b, null), "dt: null is outside [0, 3600] s"],
       [() => any["setPattern"].call(b, "panic"), "set_pattern: expected a Pattern"],
-      [() => loadLayer({ cycle: { kind: "linear" }, rate: 500 }), "layer.rate: 500 is outside [1, 120] breaths/min"],
+      [
+        () => loadLayer({ cycle: { kind: "linear" }, rate: 500 }),
+        "layer.rate: 500 is outside [1, 120] breaths/min",
+      ],
     ];
     for (const [fn, message] of cases) expect(refused(fn)).toBe(message);
     expect(JSON.stringify(b.state())).toBe(before);
@@ -510,7 +810,9 @@ describe("refused commands", () => {
     b.setPattern(neutral(), "immediate"); // supersedes the queue
     for (let i = 0; i < 64; i++) b.setPattern(neutral());
     expect(refused(() => b.push(one))).toBe("push: 64 commands already wait for the cycle end");
-    expect(refused(() => b.setPattern(neutral()))).toBe("set_pattern: 64 commands already wait for the cycle end");
+    expect(refused(() => b.setPattern(neutral()))).toBe(
+      "set_pattern: 64 commands already wait for the cycle end",
+    );
     b.setPattern(neutral(), "immediate"); // supersedes the queue
     expect(JSON.stringify(b.state().queued)).toBe("[]");
     for (let i = 0; i < 63; i++) b.push(one, "immediate");
@@ -523,8 +825,12 @@ describe("refused commands", () => {
     const b = quiet();
     expect(refused(() => b.pop())).toBe("pop: the base layer cannot be popped (it is all that is left)");
     expect(() => new Breather("panic" as never)).toThrow(CommandError);
-    expect(refused(() => new Breather(neutral(), { seed: -1 }))).toBe("seed: -1 is not an integer in [0, 4294967295]");
-    expect(refused(() => new Breather(neutral(), { seed: 1.5 }))).toBe("seed: 1.5 is not an integer in [0, 4294967295]");
+    expect(refused(() => new Breather(neutral(), { seed: -1 }))).toBe(
+      "seed: -1 is not an integer in [0, 4294967295]",
+    );
+    expect(refused(() => new Breather(neutral(), { seed: 1.5 }))).toBe(
+      "seed: 1.5 is not an integer in [0, 4294967295]",
+    );
     expect(refused(() => new Breather(neutral(), { balance: 2 }))).toBe("balance: 2 is outside [0, 1]");
     const hold = new Breather(loadPattern({ layers: [{ cycle: { kind: "hold", duration: 1 } }] }));
     expect(refused(() => hold.setRate(20))).toBe("set_rate: no layer on the stack has a relative cycle");
@@ -548,8 +854,19 @@ describe("refused commands", () => {
       }
       return [];
     };
-    expect(layerProblems(() => new Layer("sine" as never, { name: 3 as never, rate: 200, depth: [0.3, 0.2],
-      repeat: 1.5, balance: 2, irregularity: -1 }))).toEqual([
+    expect(
+      layerProblems(
+        () =>
+          new Layer("sine" as never, {
+            name: 3 as never,
+            rate: 200,
+            depth: [0.3, 0.2],
+            repeat: 1.5,
+            balance: 2,
+            irregularity: -1,
+          }),
+      ),
+    ).toEqual([
       'cycle: "sine" is not a Cycle',
       "name: 3 is not a string",
       "rate: 200 is outside [1, 120] breaths/min",
@@ -557,8 +874,12 @@ describe("refused commands", () => {
       "balance: 2 is outside [0, 1]",
       "irregularity: -1 is outside [0, 0.5]",
     ]);
-    expect(layerProblems(() => new Layer(sine, { depth: [0.3, 0.2] }))).toEqual(["depth: [0.3, 0.2] must rise (low < high)"]);
-    expect(layerProblems(() => new Layer(sine, { depth: [0.3] as never }))).toEqual(["depth: [0.3] is not a (low, high) pair"]);
+    expect(layerProblems(() => new Layer(sine, { depth: [0.3, 0.2] }))).toEqual([
+      "depth: [0.3, 0.2] must rise (low < high)",
+    ]);
+    expect(layerProblems(() => new Layer(sine, { depth: [0.3] as never }))).toEqual([
+      "depth: [0.3] is not a (low, high) pair",
+    ]);
     const forever = new Layer(sine, { repeat: INFINITE });
     expect(layerProblems(() => new Pattern([forever, new Layer(sine)], { balance: -1 }))).toEqual([
       "layers[0].repeat: infinite hides the layers after it (layers[1] would never play)",

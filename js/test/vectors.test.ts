@@ -35,7 +35,9 @@ describe("spec/vectors", () => {
 for (const file of files) {
   const rel = relative(ROOT, file);
   const doc = JSON.parse(readFileSync(file, "utf8")) as {
-    description: string; tolerance?: number; cases: unknown[];
+    description: string;
+    tolerance?: number;
+    cases: unknown[];
   };
   describe(rel, () => {
     it("has cases", () => {

@@ -542,3 +542,21 @@ def test_the_callers_arrays_are_not_kept():
 def test_exported_from_the_package():
     assert respira.BreatherBatch is BreatherBatch
     assert "BreatherBatch" in respira.__all__
+
+
+def test_a_boundary_within_the_snap_is_reached_as_a_breather_reaches_it():
+    # 240 frames of 1/60 s add up to 3.9999999999999907 s, 1e-14 short of neutral's cycle end at
+    # 4 s: within the snap (MODEL.md §5) the cycle has ended, so an at_cycle_end change given
+    # now applies to the cycle that starts at 4 s, for the batch as for a Breather.
+    neutral = respira.neutral()
+    batch, breather = BreatherBatch(neutral, 1), Breather(neutral)
+    for _ in range(240):
+        batch.update(1 / 60)
+        breather.update(1 / 60)
+    assert 4.0 - 1e-10 < batch.time < 4.0
+    batch.set_rate(30)
+    breather.set_rate(30)
+    for _ in range(30):
+        batch.update(1 / 60)
+        breather.update(1 / 60)
+        assert batch.volume()[0] == pytest.approx(breather.volume(), abs=1e-9)

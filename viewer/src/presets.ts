@@ -27,9 +27,8 @@ useLibrary(loadLibrary(affectsDoc, studyDoc));
 /** `neutral` (the control pattern) and the 14 states, in the paper's order. */
 export const CHOICES: readonly string[] = Object.freeze(["neutral", ...STATES]);
 
-/** The conditions of the study. */
-export const CONDITIONS = Object.freeze(["expressive", "control"] as const);
-export type Condition = (typeof CONDITIONS)[number];
+/** The conditions of the study (defined once, in the runtime's library). */
+export { CONDITIONS, type Condition } from "respira";
 
 /** Seconds a `neutral` stimulus lasts (it is not one of the study's videos; as `respira curve`). */
 export const NEUTRAL_DURATION = 10;

@@ -100,7 +100,7 @@ describe("condition", () => {
     [1, "1"],
     [undefined, "missing"],
   ])("refuses %j", (v, shown) => {
-    expect(message(checkCondition(v))).toBe(`condition: ${shown} is not one of expressive, control`);
+    expect(message(checkCondition(v))).toBe(`condition: ${shown} is not one of control, expressive`);
   });
 });
 
@@ -206,7 +206,7 @@ describe("stage options", () => {
     [undefined, "options: undefined is not an object"],
     [{ ...VALID, speed: 2 }, `speed: unknown option (expected ${STAGE_OPTIONS.join(", ")})`],
     [{ ...VALID, state: "calm" }, `state: "calm" is not one of ${STATES}`],
-    [{ ...VALID, condition: "both" }, 'condition: "both" is not one of expressive, control'],
+    [{ ...VALID, condition: "both" }, 'condition: "both" is not one of control, expressive'],
     [{ ...VALID, width: 8 }, "width: 8 is not a whole number of pixels in [16, 4096]"],
     [{ ...VALID, height: 5000 }, "height: 5000 is not a whole number of pixels in [16, 4096]"],
     [{ ...VALID, width: 64.5 }, "width: 64.5 is not a whole number of pixels in [16, 4096]"],
@@ -298,7 +298,7 @@ describe("URL parameters", () => {
     expect(message(url("state", "").state)).toBe(`state: "" is not one of ${STATES}`);
     expect(value(url("condition", "control").condition as Checked<string>)).toBe("control");
     expect(message(url("condition", "both").condition)).toBe(
-      'condition: "both" is not one of expressive, control',
+      'condition: "both" is not one of control, expressive',
     );
   });
 

@@ -24,7 +24,7 @@ import operator
 
 import numpy as np
 
-from .breather import AT_CYCLE_END, BALANCE, DEPTH_RAMP, RAMP_RANGE, TARGETS, TRANSITIONS
+from .breather import AT_CYCLE_END, BALANCE, DEPTH_RAMP, RAMP_RANGE, SNAP, TARGETS, TRANSITIONS
 from .errors import CommandError, PatternError, show
 from .noise import GOLDEN
 from .pattern import INFINITE, Pattern
@@ -327,11 +327,12 @@ class BreatherBatch:
                 " is not a finite number of seconds ≥ 0"
             )
         t = self.time + float(dt)
-        idx = np.flatnonzero(self._end <= t)
+        reach = t + SNAP  # a boundary this close ahead counts as reached (MODEL.md §5), as in Breather
+        idx = np.flatnonzero(self._end <= reach)
         while idx.size:
             tb = self._end[idx]
             self._start_runs(idx, tb, self._volume(tb, idx))
-            idx = idx[self._end[idx] <= t]
+            idx = idx[self._end[idx] <= reach]
         self.time = t
         if self._glide is not None and t >= self._glide_until:
             self._glide = None  # every glide is over: the depth is its end values from now on

@@ -77,6 +77,7 @@ class Player:
             load_pattern(input["pattern"], self.gestures),
             seed=input.get("seed", 0),
             balance=input.get("balance", 0.5),
+            gestures=self.gestures,
         )
         self.layers = layers
         self.samples: list[dict] = []
