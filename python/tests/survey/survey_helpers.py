@@ -137,3 +137,36 @@ def snapshot(db) -> tuple:
         )
 
     return db.run(op)
+
+
+class HeldWrites:
+    """While inside, no write of ``participant`` can begin: on SQLite the one writer is kept busy
+    by an operation that waits; on PostgreSQL another session holds the participant's row lock."""
+
+    def __init__(self, db, participant: str, db_url: str):
+        self.db, self.participant, self.db_url = db, participant, db_url
+
+    def __enter__(self) -> HeldWrites:
+        if self.db.dialect == "sqlite":
+            started, self.gate = threading.Event(), threading.Event()
+
+            def hold(tx):
+                started.set()
+                self.gate.wait(30)
+
+            self.future = self.db.submit_write(hold, ())
+            assert started.wait(10)
+        else:
+            import psycopg
+
+            self.conn = psycopg.connect(self.db_url)
+            self.conn.execute("SELECT id FROM participants WHERE id = %s FOR UPDATE", (self.participant,))
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.db.dialect == "sqlite":
+            self.gate.set()
+            self.future.result(30)
+        else:
+            self.conn.rollback()
+            self.conn.close()

@@ -621,3 +621,37 @@ def test_any_json_as_a_start_is_a_4xx(client, db, body):
     r = client.post("/api/participants", json=body)
     assert r.status_code in (400, 409), r.text
     assert r.json()["message"] and snapshot(db) == before
+
+
+# ----- a write that cannot begin in time (issue 12, point 2) ---------------------------------------
+@pytest.fixture
+def impatient(make_config, clock):
+    """A client of a server whose writes may wait at most 0.5 s to begin."""
+    from starlette.testclient import TestClient
+
+    from respira.survey.server import create_app
+
+    app = create_app(make_config(write_timeout=0.5))
+    with TestClient(app, base_url="http://127.0.0.1:8000") as test_client:
+        test_client.clock = clock
+        test_client.db = app.survey.db
+        yield test_client
+
+
+def test_a_write_that_cannot_begin_in_time_is_answered_503(impatient, db_url):
+    from survey_helpers import HeldWrites
+
+    client = impatient
+    code, session = start(client)
+    trial = session["trials"][0]
+    granted = play(client, code, 1)
+    watch(client, granted)
+    body = rating_body(trial, granted["play_id"])
+    before = snapshot(client.db)
+    with HeldWrites(client.db, session["participant"], db_url):
+        r = client.post("/api/session/ratings", headers=bearer(code), json=body)
+    refused(r, 503, "busy", "nothing was stored")
+    assert r.headers["retry-after"] == "1"
+    assert snapshot(client.db) == before  # not applied, not even after the hold ended
+    # sent again with the same request id: applied now, once
+    assert client.post("/api/session/ratings", headers=bearer(code), json=body).status_code == 201

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import threading
 
 import pytest
 
@@ -103,3 +104,64 @@ def test_bad_urls(url, message):
     with pytest.raises(DatabaseError, match=message) as error:
         open_database(url)
     assert "secret" not in str(error.value)  # a password in the URL is not repeated
+
+
+# ----- the writer survives its callers and its operations (issue 12, point 2) ---------------------
+def _gated(tx, started: threading.Event, gate: threading.Event, key: str):
+    started.set()
+    assert gate.wait(20), "the test never opened the gate"
+    tx.execute("INSERT INTO meta (key, value) VALUES (?, 'v')", (key,))
+    return key
+
+
+def test_a_cancelled_write_then_a_successful_one(database):
+    """A caller that gives up (a timeout, a client gone, shutdown) while its write waits in the
+    queue, or while it runs: the next write is served. A write cancelled while queued is not
+    applied; one cancelled while it runs is applied whole (its transaction had begun)."""
+
+    async def main():
+        started, gate = threading.Event(), threading.Event()
+        running = asyncio.ensure_future(database.write(_gated, started, gate, "krunning"))
+        assert await asyncio.to_thread(started.wait, 10)
+        queued = asyncio.ensure_future(database.write(_insert, "kqueued", False))
+        await asyncio.sleep(0)  # both submitted
+        queued.cancel()
+        running.cancel()
+        gate.set()
+        for task in (queued, running):
+            with pytest.raises(asyncio.CancelledError):
+                await task
+        return await asyncio.wait_for(database.write(_insert, "kafter", False), 10)
+
+    assert asyncio.run(main()) == "kafter"
+    keys = database.run(_keys)
+    assert {"krunning", "kafter"} <= keys
+    if database.dialect == "sqlite":  # one writer: the queued write had not begun
+        assert "kqueued" not in keys
+
+
+def _hostile(tx, what: str):
+    if what == "commit":
+        tx.execute("COMMIT")
+    elif what == "rollback":
+        tx.execute("ROLLBACK")
+    elif what == "interrupt":
+        tx.execute("INSERT INTO meta (key, value) VALUES ('khostile', 'v')")
+        raise KeyboardInterrupt
+    elif what == "exit":
+        raise SystemExit(3)
+
+
+@pytest.mark.parametrize("what", ["commit", "rollback", "interrupt", "exit"])
+def test_the_writer_survives_a_hostile_operation(database, what):
+    async def main():
+        hostile = database.write(_hostile, what)
+        fine = database.write(_insert, "kfine", False)
+        outcome = await asyncio.gather(hostile, fine, return_exceptions=True)
+        later = await asyncio.wait_for(database.write(_insert, "klater", False), 10)
+        return outcome, later
+
+    (hostile, _), later = asyncio.run(main())
+    assert isinstance(hostile, BaseException)
+    assert later == "klater"
+    assert "khostile" not in database.run(_keys)

@@ -150,6 +150,7 @@ class Config:
     consent_html: str | None = None  # the consent page's text (HTML); None: the built-in one
     dist_dir: Path = field(default_factory=lambda: default_dist())
     max_body: int = MAX_BODY
+    write_timeout: float = 10.0  # seconds an operation may wait to begin before it is refused (503)
 
 
 def default_dist() -> Path:

@@ -7,7 +7,12 @@ databases accept (``?`` placeholders; ``INSERT … ON CONFLICT DO NOTHING``; int
 
 ``await db.write(op, …)`` runs a mutating operation and returns once its transaction is
 **committed** — the server acknowledges a rating only then. ``await db.read(op, …)`` runs a
-read-only one.
+read-only one. Both take a ``timeout``: an operation that has not *begun* by then is dropped
+and :class:`DatabaseBusy` is raised (nothing was done); one that has begun is waited for, so
+its caller always learns its real outcome. A caller that is cancelled drops its operation in
+the same way if it has not begun. Operations may not control their transaction (``BEGIN``,
+``COMMIT``, ``SAVEPOINT`` … are refused by :class:`Tx`), and an operation that raises anything,
+even ``KeyboardInterrupt``, fails alone: nothing an operation or a caller does stops the writer.
 
 SQLite: one writer thread owns the only writing connection and commits in groups: it takes every
 operation waiting in its queue (up to 256), runs each inside its own SAVEPOINT (a failing one is
@@ -26,14 +31,13 @@ from __future__ import annotations
 import asyncio
 import concurrent.futures
 import queue
+import re
 import sqlite3
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Awaitable, Callable, Sequence
 from pathlib import Path
 from typing import Any
 from urllib.parse import urlsplit
-
-import anyio.to_thread
 
 SCHEMA_VERSION = 1
 
@@ -91,6 +95,62 @@ class DatabaseError(RuntimeError):
     """The database cannot be opened or used (bad URL, unreachable server, newer schema)."""
 
 
+class DatabaseBusy(RuntimeError):
+    """An operation could not begin in time (a full queue, a held lock): it was not applied."""
+
+
+#: Transaction control belongs to the database layer, never to an operation.
+_CONTROL = re.compile(r"\s*(BEGIN|COMMIT|ROLLBACK|END|SAVEPOINT|RELEASE|PRAGMA|SET)\b", re.IGNORECASE)
+
+
+def _failure(op: Any, error: BaseException) -> BaseException:
+    """What the caller of a failed operation gets: its own exception, or — for what must not
+    travel to an event loop (``KeyboardInterrupt``, ``SystemExit``, …) — a DatabaseError."""
+    if isinstance(error, Exception):
+        return error
+    name = getattr(op, "__name__", "an operation")
+    return DatabaseError(f"the operation {name} raised {type(error).__name__}; nothing of it was stored")
+
+
+def _deliver(
+    future: concurrent.futures.Future, result: Any = None, error: BaseException | None = None
+) -> None:
+    """Answer a caller, whatever state its future is in (a cancelled one is simply not answered)."""
+    try:
+        if error is None:
+            future.set_result(result)
+        else:
+            future.set_exception(error)
+    except concurrent.futures.InvalidStateError:
+        pass
+
+
+async def settle(
+    future: concurrent.futures.Future, timeout: float | None = None, interrupt: Awaitable | None = None
+) -> Any:
+    """The outcome of an operation submitted as ``future``. If it has not begun within ``timeout``
+    seconds (or when ``interrupt`` completes), it is dropped and DatabaseBusy is raised; once it
+    has begun it is waited for to its end. If the caller is cancelled, an operation that has
+    not begun is dropped too."""
+    wrapped = asyncio.wrap_future(future)
+    waiting: set[Any] = {wrapped}
+    stop = None
+    if interrupt is not None:
+        stop = asyncio.ensure_future(interrupt)
+        waiting.add(stop)
+    try:
+        done, _ = await asyncio.wait(waiting, timeout=timeout, return_when=asyncio.FIRST_COMPLETED)
+    except asyncio.CancelledError:
+        future.cancel()
+        raise
+    finally:
+        if stop is not None and not stop.done():
+            stop.cancel()
+    if wrapped not in done and future.cancel():
+        raise DatabaseBusy("the database could not take this request in time; nothing was stored")
+    return await asyncio.shield(wrapped)
+
+
 class Tx:
     """One transaction of an operation: SQL with ``?`` placeholders, in either dialect."""
 
@@ -99,6 +159,8 @@ class Tx:
         self.dialect = dialect
 
     def _sql(self, sql: str) -> str:
+        if _CONTROL.match(sql):
+            raise DatabaseError(f"an operation may not control its transaction ({sql.split()[0]})")
         # psycopg's placeholders are %s, so a literal % is written %%
         return sql.replace("%", "%%").replace("?", "%s") if self.dialect == "postgresql" else sql
 
@@ -125,20 +187,32 @@ Op = Callable[..., Any]
 
 
 class Database:
-    """The interface both backends implement."""
+    """The interface both backends implement: ``submit_write``/``submit_read`` hand an operation
+    to the backend's threads and return its future; ``write``/``read`` await it (see
+    :func:`settle`); ``run`` waits for a write synchronously (command line, tests)."""
 
     dialect: str
     url: str
 
-    async def write(self, op: Op, *args: Any) -> Any:
+    def submit_write(self, op: Op, args: tuple) -> concurrent.futures.Future:
         raise NotImplementedError
 
-    async def read(self, op: Op, *args: Any) -> Any:
+    def submit_read(self, op: Op, args: tuple) -> concurrent.futures.Future:
         raise NotImplementedError
+
+    async def write(
+        self, op: Op, *args: Any, timeout: float | None = None, interrupt: Awaitable | None = None
+    ) -> Any:
+        return await settle(self.submit_write(op, args), timeout, interrupt)
+
+    async def read(
+        self, op: Op, *args: Any, timeout: float | None = None, interrupt: Awaitable | None = None
+    ) -> Any:
+        return await settle(self.submit_read(op, args), timeout, interrupt)
 
     def run(self, op: Op, *args: Any) -> Any:
         """Run an operation synchronously (command line, tests); commits like ``write``."""
-        raise NotImplementedError
+        return self.submit_write(op, args).result()
 
     def close(self) -> None:
         raise NotImplementedError
@@ -162,6 +236,7 @@ def _check_version(tx: Tx) -> None:
 class SqliteDatabase(Database):
     dialect = "sqlite"
     BATCH = 256
+    READERS = 8
 
     def __init__(self, path: Path):
         self.path = Path(path)
@@ -181,6 +256,7 @@ class SqliteDatabase(Database):
         except sqlite3.Error as error:
             raise DatabaseError(f"cannot open the SQLite database {str(self.path)!r}: {error}") from None
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
+        self._reading = concurrent.futures.ThreadPoolExecutor(self.READERS, thread_name_prefix="respira-read")
         self._thread = threading.Thread(target=self._writer, name="respira-sqlite-writer", daemon=True)
         self._thread.start()
         self._closed = False
@@ -218,22 +294,36 @@ class SqliteDatabase(Database):
                     self._queue.put(None)
                     break
                 batch.append(more)
-            self._commit_batch(conn, batch)
+            try:
+                self._commit_batch(conn, batch)
+            except BaseException as error:  # noqa: BLE001 - the writer outlives anything
+                failure = DatabaseError(f"SQLite: the group commit failed ({type(error).__name__})")
+                for _, _, future in batch:
+                    _deliver(future, error=failure)
+                try:
+                    if conn.in_transaction:
+                        conn.execute("ROLLBACK")
+                except sqlite3.Error:
+                    pass
         conn.close()
 
     def _commit_batch(self, conn: sqlite3.Connection, batch: list) -> None:
+        # a caller that gave up before its operation began: the operation is dropped, never run
+        live = [(op, args, future) for op, args, future in batch if future.set_running_or_notify_cancel()]
+        if not live:
+            return
         outcomes: list[tuple[concurrent.futures.Future, Any, BaseException | None]] = []
         try:
             conn.execute("BEGIN IMMEDIATE")
             tx = Tx(conn, self.dialect)
-            for op, args, future in batch:
+            for op, args, future in live:
                 conn.execute("SAVEPOINT op")
                 try:
                     result = op(tx, *args)
                 except BaseException as error:  # the operation's own refusal, or a DB error
                     conn.execute("ROLLBACK TO op")
                     conn.execute("RELEASE op")
-                    outcomes.append((future, None, error))
+                    outcomes.append((future, None, _failure(op, error)))
                 else:
                     conn.execute("RELEASE op")
                     outcomes.append((future, result, None))
@@ -244,28 +334,20 @@ class SqliteDatabase(Database):
             except sqlite3.Error:
                 pass
             failure = DatabaseError(f"SQLite: {error}")
-            for _, _, future in batch:
-                if not future.done():
-                    future.set_exception(failure)
+            for _, _, future in live:
+                _deliver(future, error=failure)
             return
         for future, result, error in outcomes:
-            if error is None:
-                future.set_result(result)
-            else:
-                future.set_exception(error)
+            _deliver(future, result, error)
 
-    def _submit(self, op: Op, args: tuple) -> concurrent.futures.Future:
+    def submit_write(self, op: Op, args: tuple) -> concurrent.futures.Future:
         if self._closed:
             raise DatabaseError("the database is closed")
+        if not self._thread.is_alive():
+            raise DatabaseError("SQLite: the writer has stopped")
         future: concurrent.futures.Future = concurrent.futures.Future()
         self._queue.put((op, args, future))
         return future
-
-    async def write(self, op: Op, *args: Any) -> Any:
-        return await asyncio.wrap_future(self._submit(op, args))
-
-    def run(self, op: Op, *args: Any) -> Any:
-        return self._submit(op, args).result()
 
     def _read_now(self, op: Op, args: tuple) -> Any:
         try:
@@ -279,13 +361,21 @@ class SqliteDatabase(Database):
             conn.execute("BEGIN")
             try:
                 return op(Tx(conn, self.dialect), *args)
+            except sqlite3.Error as error:
+                raise DatabaseError(f"SQLite: {error}") from None
+            except Exception:
+                raise
+            except BaseException as error:
+                raise _failure(op, error) from None
             finally:
                 conn.execute("ROLLBACK")
         finally:
             self._idle_readers.put(conn)
 
-    async def read(self, op: Op, *args: Any) -> Any:
-        return await anyio.to_thread.run_sync(self._read_now, op, args)
+    def submit_read(self, op: Op, args: tuple) -> concurrent.futures.Future:
+        if self._closed:
+            raise DatabaseError("the database is closed")
+        return self._reading.submit(self._read_now, op, args)
 
     def close(self) -> None:
         if self._closed:
@@ -293,6 +383,7 @@ class SqliteDatabase(Database):
         self._closed = True
         self._queue.put(None)
         self._thread.join()
+        self._reading.shutdown(wait=True, cancel_futures=True)
         with self._readers_lock:
             for conn in self._readers:
                 try:
@@ -306,7 +397,7 @@ class SqliteDatabase(Database):
 class PostgresDatabase(Database):
     dialect = "postgresql"
 
-    def __init__(self, url: str, max_connections: int = 16):
+    def __init__(self, url: str, max_connections: int = 16, timeout: float = 10.0):
         try:
             import psycopg
             from psycopg_pool import ConnectionPool
@@ -314,6 +405,7 @@ class PostgresDatabase(Database):
             raise DatabaseError(f"PostgreSQL needs psycopg 3 and psycopg-pool ({error})") from None
         self.url = url
         self._psycopg = psycopg
+        self.timeout = timeout
         try:
             with psycopg.connect(url, connect_timeout=10) as conn:
                 with conn.transaction():
@@ -324,41 +416,75 @@ class PostgresDatabase(Database):
             raise DatabaseError(
                 f"cannot open the PostgreSQL database {_redact(url)}: {str(error).strip()}"
             ) from None
+        lock_ms = max(1, int(timeout * 1000))
+
+        def configure(conn: Any) -> None:
+            # a lock held too long (another worker's transaction, an operator's session) ends
+            # the waiting operation, which is then rolled back and answered "busy"
+            conn.execute(f"SET lock_timeout = {lock_ms}")
+            conn.execute(f"SET statement_timeout = {3 * lock_ms}")
+            conn.commit()
+
         self._pool = ConnectionPool(
             url,
             min_size=2,
             max_size=max_connections,
             open=True,
             kwargs={"connect_timeout": 10},
+            configure=configure,
+            timeout=timeout,
             name="respira",
         )
         self._pool.wait(timeout=30)
+        # one thread per pooled connection: an operation queued here has not begun (and can be dropped)
+        self._threads = concurrent.futures.ThreadPoolExecutor(
+            max_connections, thread_name_prefix="respira-pg"
+        )
+        self._closed = False
 
     def _run_now(self, op: Op, args: tuple, readonly: bool = False) -> Any:
         psycopg = self._psycopg
+        from psycopg_pool import PoolTimeout
+
         try:
-            with self._pool.connection() as conn:
+            with self._pool.connection(timeout=self.timeout) as conn:
                 if readonly:
                     conn.read_only = True
                 try:
                     with conn.transaction():
-                        return op(Tx(conn, self.dialect), *args)
+                        try:
+                            return op(Tx(conn, self.dialect), *args)
+                        except Exception:
+                            raise
+                        except BaseException as error:
+                            raise _failure(op, error) from None
                 finally:
                     if readonly:
                         conn.read_only = False
+        except PoolTimeout:
+            raise DatabaseBusy("every database connection is busy; nothing was stored") from None
+        except (psycopg.errors.LockNotAvailable, psycopg.errors.QueryCanceled):
+            raise DatabaseBusy(
+                "the database is busy (a lock was held too long); nothing was stored"
+            ) from None
         except psycopg.OperationalError as error:
             raise DatabaseError(f"PostgreSQL: {str(error).strip()}") from None
 
-    async def write(self, op: Op, *args: Any) -> Any:
-        return await anyio.to_thread.run_sync(self._run_now, op, args)
+    def submit_write(self, op: Op, args: tuple) -> concurrent.futures.Future:
+        if self._closed:
+            raise DatabaseError("the database is closed")
+        return self._threads.submit(self._run_now, op, args)
 
-    async def read(self, op: Op, *args: Any) -> Any:
-        return await anyio.to_thread.run_sync(self._run_now, op, args, True)
-
-    def run(self, op: Op, *args: Any) -> Any:
-        return self._run_now(op, args)
+    def submit_read(self, op: Op, args: tuple) -> concurrent.futures.Future:
+        if self._closed:
+            raise DatabaseError("the database is closed")
+        return self._threads.submit(self._run_now, op, args, True)
 
     def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        self._threads.shutdown(wait=True, cancel_futures=True)
         self._pool.close()
 
 
@@ -370,12 +496,13 @@ def _redact(url: str) -> str:
     return url
 
 
-def open_database(url: str) -> Database:
+def open_database(url: str, timeout: float = 10.0) -> Database:
     """``sqlite:///relative.db``, ``sqlite:////absolute.db``, a plain file path, or
-    ``postgresql://user@host:port/db`` (any libpq URL, ``postgres://`` too)."""
+    ``postgresql://user@host:port/db`` (any libpq URL, ``postgres://`` too). ``timeout``: how
+    long a PostgreSQL operation may wait for a connection or a lock before it is refused."""
     scheme = urlsplit(url).scheme.lower() if "://" in url else ""
     if scheme in ("postgresql", "postgres"):
-        return PostgresDatabase(url)
+        return PostgresDatabase(url, timeout=timeout)
     if scheme == "sqlite":
         path = url[len("sqlite:///") :] if url.lower().startswith("sqlite:///") else ""
         if not path:

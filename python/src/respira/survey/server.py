@@ -43,7 +43,7 @@ from .config import (
     Config,
     load_stimuli,
 )
-from .db import Database, DatabaseError, open_database
+from .db import Database, DatabaseBusy, DatabaseError, open_database
 from .store import Refusal
 
 PLATFORM_VALUE = codes.re.compile(r"[A-Za-z0-9_-]{1,64}")
@@ -142,13 +142,21 @@ class Survey:
     def open(self) -> None:
         """Open the database (idempotent): DatabaseError if it cannot be used."""
         if self.db is None:
-            self.db = open_database(self.config.db_url)
+            self.db = open_database(self.config.db_url, timeout=self.config.write_timeout)
             self.key = self.db.run(store.code_key)
 
     def close(self) -> None:
         if self.db is not None:
             self.db.close()
             self.db = None
+
+    async def write(self, op, *args: Any) -> Any:
+        """Run a mutating operation: its committed result; DatabaseBusy (503) if it could not
+        begin within the write timeout (then it was not applied)."""
+        return await self.db.write(op, *args, timeout=self.config.write_timeout)
+
+    async def read(self, op, *args: Any) -> Any:
+        return await self.db.read(op, *args, timeout=self.config.write_timeout)
 
     # -- helpers --
     def code_hash(self, request: Request) -> str:
@@ -258,7 +266,7 @@ class Survey:
                 raise Refusal(400, "bad_platform", f"field 'platform': unknown field {unknown[0]!r}")
         code = codes.new_resume_code(self.key)
         code_hash = codes.code_hash(codes.normalise(code))
-        await self.db.write(
+        await self.write(
             store.create_participant,
             now_ms(),
             request_id,
@@ -267,12 +275,12 @@ class Survey:
             platform,
             store.random_trials(),
         )
-        session = await self.db.read(store.session, code_hash)
+        session = await self.read(store.session, code_hash)
         return JSONResponse({"resume_code": code, "session": self.decorate(session)}, status_code=201)
 
     async def get_session(self, request: Request) -> Response:
         code_hash = self.code_hash(request)
-        return JSONResponse(self.decorate(await self.db.read(store.session, code_hash)))
+        return JSONResponse(self.decorate(await self.read(store.session, code_hash)))
 
     def visit(self, kind: str):
         """``save``: the participant stops for now; ``resume``: they came back with their code."""
@@ -280,7 +288,7 @@ class Survey:
         async def endpoint(request: Request) -> Response:
             code_hash = self.code_hash(request)
             body = await _json(request)
-            session = await self.db.write(store.note_visit, now_ms(), _request_id(body), code_hash, kind)
+            session = await self.write(store.note_visit, now_ms(), _request_id(body), code_hash, kind)
             return JSONResponse(self.decorate(session))
 
         return endpoint
@@ -290,7 +298,7 @@ class Survey:
         body = await _json(request)
         request_id = _request_id(body)
         position = _int(body, "position", 1, N_TRIALS, f"a trial position from 1 to {N_TRIALS}")
-        granted = await self.db.write(store.grant_play, now_ms(), request_id, code_hash, position)
+        granted = await self.write(store.grant_play, now_ms(), request_id, code_hash, position)
         stim = self.stimuli[granted["state"], granted["condition"]]
         granted.update(video=stim.url, min_watch_ms=stim.min_watch_ms)
         return JSONResponse(granted, status_code=201)
@@ -319,7 +327,7 @@ class Survey:
         )
         if extra:
             raise Refusal(400, "unknown_field", f"unknown field {extra[0]!r}")
-        stored = await self.db.write(
+        stored = await self.write(
             store.record_rating,
             now_ms(),
             request_id,
@@ -337,22 +345,22 @@ class Survey:
     async def complete(self, request: Request) -> Response:
         code_hash = self.code_hash(request)
         body = await _json(request)
-        done = await self.db.write(store.complete, now_ms(), _request_id(body), code_hash)
+        done = await self.write(store.complete, now_ms(), _request_id(body), code_hash)
         if self.config.completion_url:
             done["completion_url"] = self.config.completion_url
         return JSONResponse(done)
 
     async def admin_progress(self, request: Request) -> Response:
         self.admin(request)
-        return JSONResponse(await self.db.read(store.progress))
+        return JSONResponse(await self.read(store.progress))
 
     async def admin_export(self, request: Request) -> Response:
         self.admin(request)
         table, fmt = request.path_params["table"], request.path_params["fmt"]
         if table == "ratings":
-            rows, columns = await self.db.read(store.rating_rows), store.RATING_COLUMNS
+            rows, columns = await self.read(store.rating_rows), store.RATING_COLUMNS
         elif table == "participants":
-            rows, columns = await self.db.read(store.participant_rows), store.PARTICIPANT_COLUMNS
+            rows, columns = await self.read(store.participant_rows), store.PARTICIPANT_COLUMNS
         else:
             raise Refusal(404, "not_found", f"no export {table!r} (ratings, participants)")
         name = f"respira-{table}.{fmt}"
@@ -424,6 +432,12 @@ async def _on_http(request: Request, exc: Exception) -> Response:
 async def _on_database(request: Request, exc: Exception) -> Response:
     print(f"respira survey: database error: {exc}", file=sys.stderr, flush=True)
     return _error(503, "database_unavailable", "the database is unavailable; nothing was stored, try again")
+
+
+async def _on_busy(request: Request, exc: Exception) -> Response:
+    response = _error(503, "busy", f"{exc}; send the request again")
+    response.headers["retry-after"] = "1"
+    return response
 
 
 async def _on_crash(request: Request, exc: Exception) -> Response:  # uvicorn logs the traceback
@@ -555,6 +569,7 @@ def create_app(config: Config) -> Guard:
             Refusal: _on_refusal,
             HTTPException: _on_http,
             DatabaseError: _on_database,
+            DatabaseBusy: _on_busy,
             Exception: _on_crash,
         },
     )
