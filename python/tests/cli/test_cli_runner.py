@@ -91,8 +91,8 @@ def test_a_missing_extra_names_the_command_and_the_install_line(capsys, monkeypa
 
 def test_a_closed_pipe_ends_quietly():
     # ``respira curve … | head -1``: the reader leaves after one line; no traceback, exit 0
-    proc = subprocess.Popen([sys.executable, "-m", "respira", "curve", "panic", "--seconds", "600", "--fps", "500"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    argv = [sys.executable, "-m", "respira", "curve", "panic", "--seconds", "600", "--fps", "500"]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     assert proc.stdout is not None and proc.stdout.readline().startswith(b"t,volume")
     proc.stdout.close()
     err = proc.stderr.read() if proc.stderr else b""
