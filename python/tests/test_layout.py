@@ -40,8 +40,22 @@ def test_the_exception_lists_are_true():
 
 
 def test_the_engine_is_what_the_top_level_holds():
-    engine = {"batch", "breather", "cycle", "entry", "errors", "events", "library", "noise", "pattern",
-              "pchip", "ramp", "run", "script", "validate"}
+    engine = {
+        "batch",
+        "breather",
+        "cycle",
+        "entry",
+        "errors",
+        "events",
+        "library",
+        "noise",
+        "pattern",
+        "pchip",
+        "ramp",
+        "run",
+        "script",
+        "validate",
+    }
     assert python_modules() - PYTHON_ONLY == engine
 
 
