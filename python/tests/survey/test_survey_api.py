@@ -5,6 +5,7 @@ Each refusal is a 4xx answer with a message, and leaves the database exactly as 
 
 from __future__ import annotations
 
+import json
 from collections import Counter
 
 import pytest
@@ -57,6 +58,12 @@ def rate(client, code, trial, rating=7, rt=850):
     )
     assert r.status_code == 201, r.text
     return r.json()
+
+
+def post_json(client, path, body, headers=None):
+    """POST ``body`` as a JSON encoder with ``\\u`` escapes writes it (lone surrogates included)."""
+    headers = {**(headers or {}), "Content-Type": "application/json"}
+    return client.post(path, headers=headers, content=json.dumps(body).encode())
 
 
 def refused(response, status, code, *words):
@@ -580,15 +587,16 @@ def test_the_store_refuses_what_the_checks_let_through(db):
     )
 
 
+#: Text as a client may send it: any code point, lone surrogates ("\\ud800", which JSON can
+#: carry and Python decodes to a str that cannot be encoded) drawn often, not once in 300.
+TEXT = (
+    st.text(max_size=30)
+    | st.text(st.characters(min_codepoint=0xD780, max_codepoint=0xE080, exclude_categories=()), max_size=6)
+    | st.sampled_from(["\ud800", "\udfff", "a\udc00b", "\ud83d", "\ud83d\ude00"])
+)
 JSON = st.recursive(
-    st.none()
-    | st.booleans()
-    | st.integers()
-    | st.floats(allow_nan=False, allow_infinity=False)
-    | st.text(max_size=30),
-    lambda children: (
-        st.lists(children, max_size=4) | st.dictionaries(st.text(max_size=10), children, max_size=4)
-    ),
+    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False, allow_infinity=False) | TEXT,
+    lambda children: st.lists(children, max_size=4) | st.dictionaries(TEXT, children, max_size=4),
     max_leaves=12,
 )
 
@@ -603,9 +611,7 @@ JSON = st.recursive(
 def test_any_json_in_a_rating_field_is_a_4xx_or_stored(client, db, ready, field, value):
     code, trial, play_id, _ = ready
     before = snapshot(db)
-    r = client.post(
-        "/api/session/ratings", headers=bearer(code), json=rating_body(trial, play_id, **{field: value})
-    )
+    r = post_json(client, "/api/session/ratings", rating_body(trial, play_id, **{field: value}), bearer(code))
     assert r.status_code in (201, 400, 409), r.text
     assert r.json()["message" if r.status_code >= 400 else "rating"]
     if r.status_code != 201:
@@ -614,11 +620,13 @@ def test_any_json_in_a_rating_field_is_a_4xx_or_stored(client, db, ready, field,
 
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(
-    body=st.dictionaries(st.sampled_from(["request_id", "consent", "demographics", "platform", "x"]), JSON)
+    body=st.dictionaries(
+        st.sampled_from(["request_id", "consent", "demographics", "platform", "x"]) | TEXT, JSON
+    )
 )
 def test_any_json_as_a_start_is_a_4xx(client, db, body):
     before = snapshot(db)
-    r = client.post("/api/participants", json=body)
+    r = post_json(client, "/api/participants", body)
     assert r.status_code in (400, 409), r.text
     assert r.json()["message"] and snapshot(db) == before
 
@@ -655,3 +663,73 @@ def test_a_write_that_cannot_begin_in_time_is_answered_503(impatient, db_url):
     assert snapshot(client.db) == before  # not applied, not even after the hold ended
     # sent again with the same request id: applied now, once
     assert client.post("/api/session/ratings", headers=bearer(code), json=body).status_code == 201
+
+
+# ----- lone surrogates (issue 12, point 3) ---------------------------------------------------------
+LONE = "\ud800"
+
+
+def surrogate_requests(code: str, trial: dict, play_id: str):
+    """(method, path, headers, body): a lone surrogate in each field of each request, as a value
+    and as a key."""
+    good_start = start_body(platform={"platform": "prolific", "pid": "P1", "study": "S1", "session": "X1"})
+    for field in ("request_id", "consent", "demographics", "platform"):
+        yield "POST", "/api/participants", {}, {**good_start, field: LONE}
+    for field in ("age", "gender", "education", "region", LONE):
+        yield "POST", "/api/participants", {}, {**good_start, "demographics": {**DEMOGRAPHICS, field: LONE}}
+    for field in ("platform", "pid", "study", "session", LONE):
+        yield (
+            "POST",
+            "/api/participants",
+            {},
+            {**good_start, "platform": {**good_start["platform"], field: LONE}},
+        )
+    yield "POST", "/api/participants", {}, {**good_start, LONE: 1}
+    h = bearer(code)
+    rating = rating_body(trial, play_id)
+    for field in (*rating, LONE):
+        yield "POST", "/api/session/ratings", h, {**rating, field: LONE}
+    for path, body in (
+        ("play", {"request_id": rid(), "position": trial["position"]}),
+        ("save", {"request_id": rid()}),
+        ("resume", {"request_id": rid()}),
+        ("complete", {"request_id": rid()}),
+    ):
+        for field in (*body, LONE):
+            yield "POST", f"/api/session/{path}", h, {**body, field: LONE}
+    yield "GET", "/api/%ED%A0%80", {}, None  # the UTF-8 of a surrogate, percent-encoded
+    yield "GET", "/api/session", {"Authorization": "Bearer \xed\xa0\x80".encode("latin-1")}, None
+
+
+def test_a_lone_surrogate_in_any_field_is_a_4xx(client, db, ready):
+    code, trial, play_id, _ = ready
+    before = snapshot(db)
+    n = 0
+    for method, path, headers, body in surrogate_requests(code, trial, play_id):
+        content = None if body is None else json.dumps(body).encode()  # "\ud800" as JSON writes it
+        h = {**headers, "Content-Type": "application/json"} if body is not None else headers
+        r = client.request(method, path, headers=h, content=content)
+        assert 400 <= r.status_code < 500, (path, body, r.status_code, r.text)
+        answer = r.json()
+        assert answer["error"] and answer["message"], answer
+        n += 1
+    assert n > 30
+    assert snapshot(db) == before
+
+
+def test_a_bug_is_a_500_in_json_and_one_line_once(client, monkeypatch, capfd):
+    """A failure the server does not expect: a 500 JSON answer, one line (type and place, nothing
+    of the request) the first time, nothing the next times."""
+    from respira.survey import server
+
+    def broken(tx, *args):
+        raise ValueError("secret input \ud800")
+
+    code, _ = start(client)
+    monkeypatch.setattr(store, "session", broken)
+    monkeypatch.setattr(server, "_crashes", set())
+    capfd.readouterr()
+    for _ in range(3):
+        refused(client.get("/api/session", headers=bearer(code)), 500, "internal")
+    err = capfd.readouterr().err
+    assert err.count("\n") == 1 and "internal error ValueError at " in err and "secret" not in err, err

@@ -47,6 +47,8 @@ from .db import Database, DatabaseBusy, DatabaseError, open_database
 from .store import Refusal
 
 PLATFORM_VALUE = codes.re.compile(r"[A-Za-z0-9_-]{1,64}")
+PLAY_ID = codes.re.compile(r"[A-Za-z0-9_-]{1,64}")
+_SURROGATE = codes.re.compile("[\ud800-\udfff]")
 
 
 def now_ms() -> int:
@@ -55,8 +57,19 @@ def now_ms() -> int:
 
 # ----- request checks -------------------------------------------------------------------------
 def _show(value: Any) -> str:
-    text = json.dumps(value, ensure_ascii=False)
+    """A client's value in a message: JSON, cut at 60 characters; a lone surrogate (which JSON
+    can carry but no text encoding can) is shown as U+FFFD."""
+    text = _SURROGATE.sub("\ufffd", json.dumps(value, ensure_ascii=False))
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+class SafeJSONResponse(JSONResponse):
+    """JSON that always renders: a lone surrogate anywhere becomes its ``\\uXXXX`` escape."""
+
+    def render(self, content: Any) -> bytes:
+        return json.dumps(content, ensure_ascii=False, allow_nan=False, separators=(",", ":")).encode(
+            "utf-8", "backslashreplace"
+        )
 
 
 def _field(body: dict, name: str) -> Any:
@@ -95,6 +108,13 @@ def _request_id(body: dict) -> str:
             "(16–64 characters A–Z, a–z, 0–9, '_', '-'; a UUID fits)",
         )
     return value
+
+
+def _only(body: dict, *names: str) -> None:
+    """Refuse a field the request does not have."""
+    extra = sorted(set(body) - set(names), key=repr)
+    if extra:
+        raise Refusal(400, "unknown_field", f"unknown field {_show(extra[0])}")
 
 
 async def _json(request: Request) -> dict:
@@ -213,11 +233,12 @@ class Survey:
         }
         if self.config.consent_html:
             study["consent_html"] = self.config.consent_html
-        return JSONResponse(study)
+        return SafeJSONResponse(study)
 
     async def start(self, request: Request) -> Response:
         body = await _json(request)
         request_id = _request_id(body)
+        _only(body, "request_id", "consent", "demographics", "platform")
         if _field(body, "consent") is not True:
             raise Refusal(
                 400, "no_consent", "field 'consent' must be true: only participants who consent take part"
@@ -236,9 +257,9 @@ class Survey:
                     f"field 'demographics.{name}': {_show(value)} is not one of {', '.join(values)}",
                 )
             demographics[name] = value
-        extra = sorted(set(demo) - set(DEMOGRAPHICS))
+        extra = sorted(set(demo) - set(DEMOGRAPHICS), key=repr)
         if extra:
-            raise Refusal(400, "bad_demographics", f"field 'demographics': unknown field {extra[0]!r}")
+            raise Refusal(400, "bad_demographics", f"field 'demographics': unknown field {_show(extra[0])}")
         platform = body.get("platform")
         if platform is not None:
             if (
@@ -261,9 +282,9 @@ class Survey:
                         f"field 'platform.{key}': {_show(value)} is not an id "
                         "(1–64 characters A–Z, a–z, 0–9, '_', '-')",
                     )
-            unknown = sorted(set(platform) - {"platform", "pid", "study", "session"})
+            unknown = sorted(set(platform) - {"platform", "pid", "study", "session"}, key=repr)
             if unknown:
-                raise Refusal(400, "bad_platform", f"field 'platform': unknown field {unknown[0]!r}")
+                raise Refusal(400, "bad_platform", f"field 'platform': unknown field {_show(unknown[0])}")
         code = codes.new_resume_code(self.key)
         code_hash = codes.code_hash(codes.normalise(code))
         await self.write(
@@ -276,11 +297,11 @@ class Survey:
             store.random_trials(),
         )
         session = await self.read(store.session, code_hash)
-        return JSONResponse({"resume_code": code, "session": self.decorate(session)}, status_code=201)
+        return SafeJSONResponse({"resume_code": code, "session": self.decorate(session)}, status_code=201)
 
     async def get_session(self, request: Request) -> Response:
         code_hash = self.code_hash(request)
-        return JSONResponse(self.decorate(await self.read(store.session, code_hash)))
+        return SafeJSONResponse(self.decorate(await self.read(store.session, code_hash)))
 
     def visit(self, kind: str):
         """``save``: the participant stops for now; ``resume``: they came back with their code."""
@@ -288,8 +309,10 @@ class Survey:
         async def endpoint(request: Request) -> Response:
             code_hash = self.code_hash(request)
             body = await _json(request)
-            session = await self.write(store.note_visit, now_ms(), _request_id(body), code_hash, kind)
-            return JSONResponse(self.decorate(session))
+            request_id = _request_id(body)
+            _only(body, "request_id")
+            session = await self.write(store.note_visit, now_ms(), request_id, code_hash, kind)
+            return SafeJSONResponse(self.decorate(session))
 
         return endpoint
 
@@ -298,10 +321,11 @@ class Survey:
         body = await _json(request)
         request_id = _request_id(body)
         position = _int(body, "position", 1, N_TRIALS, f"a trial position from 1 to {N_TRIALS}")
+        _only(body, "request_id", "position")
         granted = await self.write(store.grant_play, now_ms(), request_id, code_hash, position)
         stim = self.stimuli[granted["state"], granted["condition"]]
         granted.update(video=stim.url, min_watch_ms=stim.min_watch_ms)
-        return JSONResponse(granted, status_code=201)
+        return SafeJSONResponse(granted, status_code=201)
 
     async def rate(self, request: Request) -> Response:
         code_hash = self.code_hash(request)
@@ -319,14 +343,9 @@ class Survey:
             "a response time in whole milliseconds (0 or more)",
         )
         play_id = _field(body, "play_id")
-        if not isinstance(play_id, str) or not 1 <= len(play_id) <= 64:
+        if not isinstance(play_id, str) or not PLAY_ID.fullmatch(play_id):
             raise Refusal(400, "bad_play_id", f"field 'play_id': {_show(play_id)} is not a play id")
-        extra = sorted(
-            set(body)
-            - {"request_id", "position", "state", "condition", "rating", "response_time_ms", "play_id"}
-        )
-        if extra:
-            raise Refusal(400, "unknown_field", f"unknown field {extra[0]!r}")
+        _only(body, "request_id", "position", "state", "condition", "rating", "response_time_ms", "play_id")
         stored = await self.write(
             store.record_rating,
             now_ms(),
@@ -340,19 +359,21 @@ class Survey:
             rt,
             self.min_watch,
         )
-        return JSONResponse(stored, status_code=201)
+        return SafeJSONResponse(stored, status_code=201)
 
     async def complete(self, request: Request) -> Response:
         code_hash = self.code_hash(request)
         body = await _json(request)
-        done = await self.write(store.complete, now_ms(), _request_id(body), code_hash)
+        request_id = _request_id(body)
+        _only(body, "request_id")
+        done = await self.write(store.complete, now_ms(), request_id, code_hash)
         if self.config.completion_url:
             done["completion_url"] = self.config.completion_url
-        return JSONResponse(done)
+        return SafeJSONResponse(done)
 
     async def admin_progress(self, request: Request) -> Response:
         self.admin(request)
-        return JSONResponse(await self.read(store.progress))
+        return SafeJSONResponse(await self.read(store.progress))
 
     async def admin_export(self, request: Request) -> Response:
         self.admin(request)
@@ -366,7 +387,7 @@ class Survey:
         name = f"respira-{table}.{fmt}"
         headers = {"Content-Disposition": f'attachment; filename="{name}"'}
         if fmt == "json":
-            return JSONResponse(rows, headers=headers)
+            return SafeJSONResponse(rows, headers=headers)
         if fmt == "csv":
             return Response(to_csv(rows, columns), media_type="text/csv; charset=utf-8", headers=headers)
         raise Refusal(404, "not_found", f"no export format {fmt!r} (csv, json)")
@@ -407,11 +428,11 @@ def to_csv(rows: list[dict], columns: tuple[str, ...]) -> str:
 
 
 async def _health(request: Request) -> Response:
-    return JSONResponse({"ok": True})
+    return SafeJSONResponse({"ok": True})
 
 
 def _error(status: int, code: str, message: str, **extra: Any) -> JSONResponse:
-    return JSONResponse({"error": code, "message": message, **extra}, status_code=status)
+    return SafeJSONResponse({"error": code, "message": message, **extra}, status_code=status)
 
 
 async def _on_refusal(request: Request, exc: Exception) -> Response:
@@ -440,8 +461,31 @@ async def _on_busy(request: Request, exc: Exception) -> Response:
     return response
 
 
-async def _on_crash(request: Request, exc: Exception) -> Response:  # uvicorn logs the traceback
+async def _on_crash(request: Request, exc: Exception) -> Response:  # noted by Guard._call
     return _error(500, "internal", "the server failed on this request; nothing was stored")
+
+
+_crashes: set[tuple[str, str, int]] = set()
+
+
+def note_crash(error: BaseException) -> None:
+    """One line on stderr the first time a failure happens at a place: its type and where (no
+    message, which may hold a client's input; no traceback, which would be one per request)."""
+    import traceback
+
+    frames = traceback.extract_tb(error.__traceback__)
+    ours = [f for f in frames if "respira" in f.filename] or frames or [None]
+    where = ours[-1]
+    place = (type(error).__name__, where.filename if where else "?", where.lineno if where else 0)
+    if place in _crashes:
+        return
+    _crashes.add(place)
+    print(
+        f"respira study: internal error {place[0]} at {place[1]}:{place[2]} (the request got a 500; "
+        "further ones from here are not logged)",
+        file=sys.stderr,
+        flush=True,
+    )
 
 
 SECURITY_HEADERS = [
@@ -492,7 +536,7 @@ class Guard:
             await self._too_large(scope, receive, send_with_headers, declared)
             return
         if scope["method"] in ("GET", "HEAD", "OPTIONS") and declared in (None, 0):
-            await self.app(scope, receive, send_with_headers)
+            await self._call(scope, receive, send_with_headers)
             return
         # read the whole (small) body now, refusing it as soon as it grows too large
         chunks, size = [], 0
@@ -518,7 +562,15 @@ class Guard:
                 return {"type": "http.request", "body": body, "more_body": False}
             return await receive()
 
-        await self.app(scope, replay, send_with_headers)
+        await self._call(scope, replay, send_with_headers)
+
+    async def _call(self, scope: Scope, receive: Receive, send: Send) -> None:
+        """The app; a failure it did not handle (a bug: the client got a 500 JSON answer from
+        ``_on_crash``) is noted once per place in one line, without anything of the request."""
+        try:
+            await self.app(scope, receive, send)
+        except Exception as error:  # noqa: BLE001
+            note_crash(error)
 
     async def _too_large(self, scope: Scope, receive: Receive, send: Send, size: int) -> None:
         shown = "an invalid Content-Length" if size < 0 else f"{size} bytes"
