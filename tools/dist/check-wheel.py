@@ -9,7 +9,8 @@ outside the repository, and used from there.
    ``respira curve panic`` prints the same numbers as the engine; ``respira plot`` says which
    extra it needs (exit 2); ``respira view`` serves the packaged viewer.
 2. With ``[all]``: ``respira avatar path --ensure`` finds (or builds) the default character;
-   ``respira view --port P`` serves the page and the avatar; ``respira study placeholders`` and
+   ``respira view --port P`` serves the page and the avatar; ``respira render`` renders a second
+   of panic with the packaged viewer (Debian's Chromium); ``respira study placeholders`` and
    ``respira study serve`` serve the packaged survey front end on those stimuli.
 
 Exit 0 when everything holds; otherwise 1 and the first thing that did not, named. Package
@@ -176,6 +177,18 @@ def check_all(venv: Path, work: Path, env: dict) -> None:
         if status != 200 or glb[:4] != b"glTF" or len(glb) != avatar.stat().st_size:
             raise CheckFailed(f"the avatar was served as {status}, {len(glb)} bytes, magic {glb[:4]!r}")
     say(f"all: respira view serves the page, {scripts[0]} and the avatar ({len(glb)} bytes)")
+
+    video = work / "panic.mp4"
+    run(
+        [respira, "render", "panic", "--seconds", "1", "--size", "160x120", "-o", str(video)],
+        work,
+        env,
+        timeout=600,
+    )
+    head = video.read_bytes()[:12] if video.is_file() else b""
+    if head[4:8] != b"ftyp":
+        raise CheckFailed(f"respira render wrote {video} without an MP4 header ({head!r})")
+    say(f"all: respira render panic → {video.name} ({video.stat().st_size} bytes) with the packaged viewer")
 
     stimuli = work / "stimuli"
     run([respira, "study", "placeholders", str(stimuli), "--seconds", "0.3"], work, env, timeout=600)
