@@ -142,7 +142,6 @@ async def measure(url: str) -> dict[str, float]:
                         "request_id": str(uuid.uuid4()),
                         "position": index + 1,
                         "state": trials[index]["state"],
-                        "condition": trials[index]["condition"],
                         "play_id": play["play_id"],
                         "rating": 1 + (index % 10),
                         "response_time_ms": 900,

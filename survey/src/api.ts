@@ -2,13 +2,12 @@
 // here; a request that fails on the network is sent again with the same id, so the server
 // applies it at most once (a repeat that arrives after the first was applied gets 409 "replay").
 
+// The page learns positions, states and play ids, never a video's condition (the server keeps
+// the assignment; the video's URL is the SHA-256 of its file).
 export interface Trial {
   position: number;
   state: string;
-  condition: string;
   rated: boolean;
-  video: string;
-  min_watch_ms: number;
 }
 
 export interface Session {
@@ -20,6 +19,8 @@ export interface Session {
   completed: boolean;
   completion_code: string | null;
   completion_url?: string;
+  /** the 28 videos' length in all, for the time the survey takes */
+  watch_ms: number;
 }
 
 export interface Option {
@@ -39,7 +40,6 @@ export interface Study {
 export interface Play {
   position: number;
   state: string;
-  condition: string;
   play_id: string;
   video: string;
   min_watch_ms: number;

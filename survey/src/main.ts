@@ -103,7 +103,7 @@ function codeBox(code: string): string {
 }
 
 function minutes(session: Session): number {
-  const watching = session.trials.reduce((sum, t) => sum + t.min_watch_ms + 250, 0);
+  const watching = session.watch_ms + session.total * 250;
   return Math.max(5, Math.round((watching + session.total * 12000) / 60000 / 5) * 5);
 }
 
@@ -416,7 +416,6 @@ async function trials(code: string, start: Session): Promise<void> {
       request_id: newRequestId(),
       position: trial.position,
       state: trial.state,
-      condition: trial.condition,
       play_id: play.play_id,
       rating,
       response_time_ms: Math.max(

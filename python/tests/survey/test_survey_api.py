@@ -6,6 +6,7 @@ Each refusal is a 4xx answer with a message, and leaves the database exactly as 
 from __future__ import annotations
 
 import json
+import re
 from collections import Counter
 
 import pytest
@@ -36,7 +37,6 @@ def rating_body(trial, play_id, /, rating=7, rt=850, **changes):
         "request_id": rid(),
         "position": trial["position"],
         "state": trial["state"],
-        "condition": trial["condition"],
         "play_id": play_id,
         "rating": rating,
         "response_time_ms": rt,
@@ -98,21 +98,21 @@ def test_randomised_assignment_is_recorded(client, db):
     orders, firsts = set(), Counter()
     for _ in range(12):
         _, session = start(client)
-        trials = session["trials"]
-        assert [t["position"] for t in trials] == list(range(1, 29))
-        # each state twice, its two conditions one after the other
-        assert sorted(t["state"] for t in trials) == sorted(STATES * 2)
-        for a, b in zip(trials[0::2], trials[1::2], strict=True):
-            assert a["state"] == b["state"] and {a["condition"], b["condition"]} == {"control", "expressive"}
-        orders.add(tuple(t["state"] for t in trials[0::2]))
-        firsts.update(t["condition"] for t in trials[0::2])
-        assert all(not t["rated"] for t in trials) and session["next_position"] == 1
-        stored = db.run(
+        shown = session["trials"]
+        assert [t["position"] for t in shown] == list(range(1, 29))
+        assert all(not t["rated"] for t in shown) and session["next_position"] == 1
+        trials = db.run(
             lambda tx, p=session["participant"]: tx.all(
                 "SELECT position, state, condition FROM trials WHERE participant = ? ORDER BY position", (p,)
             )
         )
-        assert stored == [(t["position"], t["state"], t["condition"]) for t in trials]
+        assert [(t["position"], t["state"]) for t in shown] == [(pos, state) for pos, state, _ in trials]
+        # each state twice, its two conditions one after the other
+        assert sorted(state for _, state, _ in trials) == sorted(STATES * 2)
+        for a, b in zip(trials[0::2], trials[1::2], strict=True):
+            assert a[1] == b[1] and {a[2], b[2]} == {"control", "expressive"}
+        orders.add(tuple(state for _, state, _ in trials[0::2]))
+        firsts.update(condition for _, _, condition in trials[0::2])
     assert len(orders) == 12  # 14! orders: repeats would be a broken shuffle
     assert firsts["control"] > 20 and firsts["expressive"] > 20  # of 168 pairs; p(fail) < 1e-30
 
@@ -131,7 +131,7 @@ def test_the_whole_path(client, db):
     given = {}
     for i, trial in enumerate(session["trials"]):
         stored = rate(client, code, trial, rating=1 + i % 10, rt=100 + i)
-        given[trial["state"], trial["condition"]] = (trial["position"], 1 + i % 10, 100 + i)
+        given[trial["position"]] = (trial["state"], 1 + i % 10, 100 + i)
         assert stored["rated"] == i + 1
         assert stored["next_position"] == (trial["position"] + 1 if i < 27 else None)
         # every rating is stored when given
@@ -145,9 +145,7 @@ def test_the_whole_path(client, db):
     assert len(rows) == 28
     for row in rows:
         assert row["participant"] == session["participant"]
-        assert (row["position"], row["rating"], row["response_time_ms"]) == given[
-            row["state"], row["condition"]
-        ]
+        assert (row["state"], row["rating"], row["response_time_ms"]) == given[row["position"]]
     people = client.get("/api/admin/participants.json", headers=ADMIN).json()
     assert len(people) == 1
     person = people[0]
@@ -243,8 +241,7 @@ def test_rating_outside_1_to_10(client, db, ready, value):
         ("state", "happiness", 400, "unknown_state"),
         ("state", "", 400, "unknown_state"),
         ("state", None, 400, "unknown_state"),
-        ("condition", "neutral", 400, "unknown_condition"),
-        ("condition", "CONTROL", 400, "unknown_condition"),
+        ("condition", "control", 400, "unknown_field"),
         ("position", 0, 400, "bad_position"),
         ("position", 29, 400, "bad_position"),
         ("position", "2", 400, "bad_position"),
@@ -263,13 +260,12 @@ def test_bad_fields(client, db, ready, field, value, status, error):
         "/api/session/ratings", headers=bearer(code), json=rating_body(trial, play_id, **{field: value})
     )
     body = refused(r, status, error)
-    if field != "extra":
-        assert repr(field) in body["message"]
+    assert repr(field) in body["message"]
     assert snapshot(db) == before
 
 
 @pytest.mark.parametrize(
-    "field", ["request_id", "position", "state", "condition", "play_id", "rating", "response_time_ms"]
+    "field", ["request_id", "position", "state", "play_id", "rating", "response_time_ms"]
 )
 def test_missing_field(client, db, ready, field):
     code, trial, play_id, _ = ready
@@ -285,21 +281,14 @@ def test_missing_field(client, db, ready, field):
     assert snapshot(db) == before
 
 
-def test_another_trials_state_or_condition(client, db, ready):
+def test_another_trials_state(client, db, ready):
     code, trial, play_id, session = ready
     other = next(t for t in session["trials"] if t["state"] != trial["state"])
-    partner = next(t for t in session["trials"] if t["state"] == trial["state"] and t is not trial)
     before = snapshot(db)
     r = client.post(
         "/api/session/ratings", headers=bearer(code), json=rating_body(trial, play_id, state=other["state"])
     )
-    refused(r, 409, "wrong_trial", f"trial {trial['position']}")
-    r = client.post(
-        "/api/session/ratings",
-        headers=bearer(code),
-        json=rating_body(trial, play_id, condition=partner["condition"]),
-    )
-    refused(r, 409, "wrong_trial")
+    refused(r, 409, "wrong_trial", f"trial {trial['position']}", other["state"])
     assert snapshot(db) == before
 
 
@@ -524,16 +513,23 @@ def test_answers_are_not_cached_and_carry_security_headers(client):
     assert "server" not in r.headers
 
 
-def test_videos_are_served_by_content_and_support_ranges(client, stimuli):
+def test_videos_are_served_by_content_and_support_ranges(client, app, stimuli):
     code, session = start(client)
-    trial = session["trials"][0]
-    assert trial["condition"] not in trial["video"] and trial["state"] not in trial["video"]
-    r = client.get(trial["video"])
+    granted = play(client, code, 1)
+    (condition,) = app.survey.db.run(
+        lambda tx: tx.one(
+            "SELECT condition FROM trials WHERE participant = ? AND position = 1", (session["participant"],)
+        )
+    )
+    video = granted["video"]
+    assert re.fullmatch(r"/stimuli/[0-9a-f]{32}\.mp4", video)
+    r = client.get(video)
     assert r.status_code == 200 and r.headers["content-type"] == "video/mp4"
-    assert r.content == (stimuli / f"{trial['state']}_{trial['condition']}.mp4").read_bytes()
-    part = client.get(trial["video"], headers={"Range": "bytes=0-99"})
+    assert r.content == (stimuli / f"{granted['state']}_{condition}.mp4").read_bytes()
+    part = client.get(video, headers={"Range": "bytes=0-99"})
     assert part.status_code == 206 and len(part.content) == 100
-    assert len({t["video"] for t in session["trials"]}) == 28
+    urls = {s.url for s in app.survey.stimuli.values()}
+    assert len(urls) == 28 and video in urls
 
 
 def test_wrong_admin_token(client, db):
@@ -603,9 +599,7 @@ JSON = st.recursive(
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(
-    field=st.sampled_from(
-        ["position", "state", "condition", "play_id", "rating", "response_time_ms", "request_id"]
-    ),
+    field=st.sampled_from(["position", "state", "play_id", "rating", "response_time_ms", "request_id"]),
     value=JSON,
 )
 def test_any_json_in_a_rating_field_is_a_4xx_or_stored(client, db, ready, field, value):
@@ -733,3 +727,62 @@ def test_a_bug_is_a_500_in_json_and_one_line_once(client, monkeypatch, capfd):
         refused(client.get("/api/session", headers=bearer(code)), 500, "internal")
     err = capfd.readouterr().err
     assert err.count("\n") == 1 and "internal error ValueError at " in err and "secret" not in err, err
+
+
+# ----- blinding (issue 12, point 6) ---------------------------------------------------------------
+def _names_a_condition(value) -> list:
+    """Every place in a JSON value that names a condition (as a key or as a value)."""
+    found = []
+    if isinstance(value, dict):
+        for k, v in value.items():
+            if k in ("condition", "conditions") or k in ("control", "expressive"):
+                found.append(k)
+            found += _names_a_condition(v)
+    elif isinstance(value, list):
+        for v in value:
+            found += _names_a_condition(v)
+    elif isinstance(value, str) and ("control" in value or "expressive" in value):
+        found.append(value)
+    return found
+
+
+def test_nothing_a_participant_receives_names_a_condition(client, db):
+    """Every answer of the participant's whole path: positions, states and play ids, never a
+    condition; the session lists no video (the play answer gives the one to play)."""
+    answers = [client.get("/api/study").json()]
+    r = client.post("/api/participants", json=start_body())
+    code, session = r.json()["resume_code"], r.json()["session"]
+    answers.append(r.json())
+    assert all(set(t) == {"position", "state", "rated"} for t in session["trials"])
+    h = bearer(code)
+    for path in ("save", "resume"):
+        answers.append(client.post(f"/api/session/{path}", headers=h, json={"request_id": rid()}).json())
+    for trial in session["trials"]:
+        granted = play(client, trial_code := code, trial["position"])
+        assert set(granted) == {"position", "state", "play_id", "video", "min_watch_ms"}
+        watch(client, granted)
+        body = {
+            "request_id": rid(),
+            "position": trial["position"],
+            "state": trial["state"],
+            "play_id": granted["play_id"],
+            "rating": 5,
+            "response_time_ms": 700,
+        }
+        stored = client.post("/api/session/ratings", headers=bearer(trial_code), json=body)
+        assert stored.status_code == 201, stored.text
+        answers += [granted, stored.json()]
+        answers.append(client.get("/api/session", headers=h).json())
+    answers.append(client.post("/api/session/complete", headers=h, json={"request_id": rid()}).json())
+    assert [_names_a_condition(a) for a in answers] == [[] for _ in answers]
+    # the researcher's side still has them all
+    rows = client.get("/api/admin/ratings.json", headers=ADMIN).json()
+    assert {r["condition"] for r in rows} == {"control", "expressive"} and len(rows) == 28
+
+
+def test_a_rating_does_not_name_its_condition(client, db, ready):
+    code, trial, play_id, _ = ready
+    before = snapshot(db)
+    body = {**rating_body(trial, play_id), "condition": "control"}
+    refused(client.post("/api/session/ratings", headers=bearer(code), json=body), 400, "unknown_field")
+    assert snapshot(db) == before

@@ -154,7 +154,6 @@ def test_export_matches_the_admin_view(client, db_url, capsys, tmp_path):
                     "request_id": rid(),
                     "position": trial["position"],
                     "state": trial["state"],
-                    "condition": trial["condition"],
                     "play_id": granted["play_id"],
                     "rating": 3,
                     "response_time_ms": 1200,

@@ -33,7 +33,7 @@ DEADLINE_S = 150  # a bound on each simulation, whatever happens
 
 @dataclass
 class Ledger:
-    acked: dict = field(default_factory=dict)  # (participant, state, condition) → (position, rating)
+    acked: dict = field(default_factory=dict)  # (participant, position) → (state, rating)
     confirmed: dict = field(default_factory=dict)  # stored, the answer lost: a retry met "replay"
     events: Counter = field(default_factory=Counter)
     completed: set = field(default_factory=set)
@@ -92,9 +92,9 @@ class Participant:
         return r.status_code == 409 and r.json()["error"] == "replay"
 
     def acknowledge(self, trial: dict, body: dict, r: Reply) -> None:
-        key = (self.session["participant"], trial["state"], trial["condition"])
+        key = (self.session["participant"], trial["position"])
         assert key not in self.ledger.acked
-        self.ledger.acked[key] = (trial["position"], body["rating"])
+        self.ledger.acked[key] = (trial["state"], body["rating"])
         self.session["trials"][trial["position"] - 1]["rated"] = True
         self.session["next_position"] = r.json()["next_position"]
 
@@ -136,7 +136,6 @@ class Participant:
                 "request_id": rid(),
                 "position": trial["position"],
                 "state": trial["state"],
-                "condition": trial["condition"],
                 "play_id": granted["play_id"],
                 "rating": rng.randint(1, 10),
                 "response_time_ms": rng.randint(200, 4000),
@@ -164,8 +163,8 @@ class Participant:
                     assert self.replayed(again), again.text
                     self.ledger.events["replay"] += 1
             elif self.replayed(r):
-                key = (self.session["participant"], trial["state"], trial["condition"])
-                self.ledger.confirmed[key] = (trial["position"], body["rating"])
+                key = (self.session["participant"], trial["position"])
+                self.ledger.confirmed[key] = (trial["state"], body["rating"])
                 await self.reload()
             else:
                 raise AssertionError(f"rating refused: {r.status_code} {r.text}")
@@ -234,7 +233,8 @@ def assert_no_client_details(db_url: str) -> None:
 def check_exactly_once(rows: list[dict], ledger: Ledger, n: int) -> dict:
     keys = [(r["participant"], r["state"], r["condition"]) for r in rows]
     assert len(keys) == len(set(keys)), "a rating is stored twice"
-    by_key = {(r["participant"], r["state"], r["condition"]): (r["position"], r["rating"]) for r in rows}
+    by_key = {(r["participant"], r["position"]): (r["state"], r["rating"]) for r in rows}
+    assert len(by_key) == len(rows)
     for key, value in ledger.acked.items():
         assert by_key.get(key) == value, f"acknowledged {key} = {value}, stored {by_key.get(key)}"
     for key, value in ledger.confirmed.items():  # the same request, sent twice: the first one counted

@@ -31,7 +31,6 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 from ..library import STATES
 from . import codes, store
 from .config import (
-    CONDITIONS,
     DEMOGRAPHICS,
     MAX_RESPONSE_TIME_MS,
     N_TRIALS,
@@ -110,11 +109,17 @@ def _request_id(body: dict) -> str:
     return value
 
 
+def _quote(name: str) -> str:
+    """A client's field name in a message: ``'name'``, a lone surrogate shown as U+FFFD."""
+    text = repr(_SURROGATE.sub("\ufffd", name))
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
 def _only(body: dict, *names: str) -> None:
     """Refuse a field the request does not have."""
     extra = sorted(set(body) - set(names), key=repr)
     if extra:
-        raise Refusal(400, "unknown_field", f"unknown field {_show(extra[0])}")
+        raise Refusal(400, "unknown_field", f"unknown field {_quote(extra[0])}")
 
 
 async def _json(request: Request) -> dict:
@@ -156,6 +161,7 @@ class Survey:
         self.stimuli = load_stimuli(config.stimuli_dir)
         self.by_key = {s.key: s for s in self.stimuli.values()}
         self.min_watch = {k: s.min_watch_ms for k, s in self.stimuli.items()}
+        self.watch_ms = sum(self.min_watch.values())  # every participant watches all 28
         self.db: Database | None = None
         self.key = b""
 
@@ -206,10 +212,9 @@ class Survey:
             raise Refusal(403, "wrong_admin_token", "the admin token is wrong")
 
     def decorate(self, session: dict) -> dict:
-        for trial in session["trials"]:
-            stim = self.stimuli[trial["state"], trial["condition"]]
-            trial["video"] = stim.url
-            trial["min_watch_ms"] = stim.min_watch_ms
+        """The session as the participant sees it: positions, states, what is rated — no
+        condition, no video (the play answer names the one video to play)."""
+        session["watch_ms"] = self.watch_ms
         if session["completed"] and self.config.completion_url:
             session["completion_url"] = self.config.completion_url
         return session
@@ -218,7 +223,6 @@ class Survey:
     async def study(self, request: Request) -> Response:
         study: dict[str, Any] = {
             "states": list(STATES),
-            "conditions": list(CONDITIONS),
             "n_trials": N_TRIALS,
             "scale": {"min": RATING_MIN, "max": RATING_MAX, "low": RATING_LOW, "high": RATING_HIGH},
             "demographics": [
@@ -259,7 +263,7 @@ class Survey:
             demographics[name] = value
         extra = sorted(set(demo) - set(DEMOGRAPHICS), key=repr)
         if extra:
-            raise Refusal(400, "bad_demographics", f"field 'demographics': unknown field {_show(extra[0])}")
+            raise Refusal(400, "bad_demographics", f"field 'demographics': unknown field {_quote(extra[0])}")
         platform = body.get("platform")
         if platform is not None:
             if (
@@ -284,7 +288,7 @@ class Survey:
                     )
             unknown = sorted(set(platform) - {"platform", "pid", "study", "session"}, key=repr)
             if unknown:
-                raise Refusal(400, "bad_platform", f"field 'platform': unknown field {_show(unknown[0])}")
+                raise Refusal(400, "bad_platform", f"field 'platform': unknown field {_quote(unknown[0])}")
         code = codes.new_resume_code(self.key)
         code_hash = codes.code_hash(codes.normalise(code))
         await self.write(
@@ -323,9 +327,9 @@ class Survey:
         position = _int(body, "position", 1, N_TRIALS, f"a trial position from 1 to {N_TRIALS}")
         _only(body, "request_id", "position")
         granted = await self.write(store.grant_play, now_ms(), request_id, code_hash, position)
-        stim = self.stimuli[granted["state"], granted["condition"]]
-        granted.update(video=stim.url, min_watch_ms=stim.min_watch_ms)
-        return SafeJSONResponse(granted, status_code=201)
+        stim = self.stimuli[granted.pop("state"), granted.pop("condition")]
+        answer = {**granted, "state": stim.state, "video": stim.url, "min_watch_ms": stim.min_watch_ms}
+        return SafeJSONResponse(answer, status_code=201)
 
     async def rate(self, request: Request) -> Response:
         code_hash = self.code_hash(request)
@@ -333,7 +337,6 @@ class Survey:
         request_id = _request_id(body)
         position = _int(body, "position", 1, N_TRIALS, f"a trial position from 1 to {N_TRIALS}")
         state = _choice(body, "state", STATES, "one of the 14 states")
-        condition = _choice(body, "condition", CONDITIONS, "a condition")
         rating = _int(body, "rating", RATING_MIN, RATING_MAX)
         rt = _int(
             body,
@@ -345,7 +348,7 @@ class Survey:
         play_id = _field(body, "play_id")
         if not isinstance(play_id, str) or not PLAY_ID.fullmatch(play_id):
             raise Refusal(400, "bad_play_id", f"field 'play_id': {_show(play_id)} is not a play id")
-        _only(body, "request_id", "position", "state", "condition", "rating", "response_time_ms", "play_id")
+        _only(body, "request_id", "position", "state", "rating", "response_time_ms", "play_id")
         stored = await self.write(
             store.record_rating,
             now_ms(),
@@ -353,7 +356,6 @@ class Survey:
             code_hash,
             position,
             state,
-            condition,
             play_id,
             rating,
             rt,

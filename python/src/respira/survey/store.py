@@ -171,10 +171,11 @@ def _session(tx: Tx, p: Participant) -> dict[str, Any]:
         pos: rating
         for pos, rating in tx.all("SELECT position, rating FROM ratings WHERE participant = ?", (p.id,))
     }
+    # positions and states only: nothing the participant receives names a condition
     trials = [
-        {"position": pos, "state": state, "condition": condition, "rated": pos in rated}
-        for pos, state, condition in tx.all(
-            "SELECT position, state, condition FROM trials WHERE participant = ? ORDER BY position", (p.id,)
+        {"position": pos, "state": state, "rated": pos in rated}
+        for pos, state in tx.all(
+            "SELECT position, state FROM trials WHERE participant = ? ORDER BY position", (p.id,)
         )
     ]
     pending = [t["position"] for t in trials if not t["rated"]]
@@ -249,14 +250,14 @@ def record_rating(
     code_hash: str,
     position: int,
     state: str,
-    condition: str,
     play_id: str,
     rating: int,
     response_time_ms: int,
     min_watch_ms: dict[tuple[str, str], int],
 ) -> dict[str, Any]:
-    """Store one rating of the participant's trial ``position`` (which shows ``state`` in
-    ``condition``), given after its play ``play_id`` had time to finish."""
+    """Store one rating of the participant's trial ``position`` (which shows ``state``; its
+    condition is the trial's, never named by the participant), given after its play
+    ``play_id`` had time to finish."""
     p = _participant(tx, code_hash, lock=True)
     _claim(tx, request_id, p.id, "rating", now)
     row = tx.one(
@@ -265,19 +266,15 @@ def record_rating(
     )
     if row is None:  # positions are checked before; kept for a database that lacks trials
         raise Refusal(404, "unknown_trial", f"this session has no trial {position}")
-    t_state, t_condition, t_play, t_play_ms = row
-    if (t_state, t_condition) != (state, condition):
-        raise Refusal(
-            409,
-            "wrong_trial",
-            f"trial {position} of this session shows {t_state} ({t_condition}), not {state} ({condition})",
-        )
+    t_state, condition, t_play, t_play_ms = row
+    if t_state != state:
+        raise Refusal(409, "wrong_trial", f"trial {position} of this session shows {t_state}, not {state}")
     done = tx.one("SELECT rating FROM ratings WHERE participant = ? AND position = ?", (p.id, position))
     if done is not None:
         raise Refusal(
             409,
             "already_rated",
-            f"trial {position} ({state}, {condition}) is already rated; a rating cannot be changed",
+            f"trial {position} ({state}) is already rated; a rating cannot be changed",
         )
     if t_play is None:
         raise Refusal(409, "not_played", f"trial {position} has not been played yet")
@@ -301,13 +298,12 @@ def record_rating(
         (p.id, state, condition, position, rating, response_time_ms, now, request_id),
     )
     if inserted != 1:
-        raise Refusal(409, "already_rated", f"trial {position} ({state}, {condition}) is already rated")
+        raise Refusal(409, "already_rated", f"trial {position} ({state}) is already rated")
     nxt = _next_position(tx, p.id)
     rated = tx.one("SELECT COUNT(*) FROM ratings WHERE participant = ?", (p.id,))[0]
     return {
         "position": position,
         "state": state,
-        "condition": condition,
         "rating": rating,
         "rated_at": iso(now),
         "rated": rated,
