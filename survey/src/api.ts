@@ -1,6 +1,7 @@
 // The survey's JSON API (see docs/survey.md). Every mutating request carries a request id made
-// here; a request that fails on the network is sent again with the same id, so the server
-// applies it at most once (a repeat that arrives after the first was applied gets 409 "replay").
+// here (a UUID: the id of a creation is as secret as the resume code it makes); a request that
+// fails on the network or gets a 5xx is sent again with the same id, so the server applies it
+// at most once, and a repeat that arrives after the first was applied gets the first answer.
 
 // The page learns positions, states and play ids, never a video's condition (the server keeps
 // the assignment; the video's URL is the SHA-256 of its file).

@@ -292,38 +292,111 @@ def test_another_trials_state(client, db, ready):
     assert snapshot(db) == before
 
 
-def test_replayed_request(client, db, ready):
+def test_a_replayed_request_gets_the_same_answer(client, db, ready):
+    """A request sent again (its answer was lost) is answered as the first time and changes
+    nothing; every kind of request."""
     code, trial, play_id, _ = ready
+    h = bearer(code)
     body = rating_body(trial, play_id)
-    assert client.post("/api/session/ratings", headers=bearer(code), json=body).status_code == 201
+    first = client.post("/api/session/ratings", headers=h, json=body)
+    assert first.status_code == 201
     after_first = snapshot(db)
-    r = client.post("/api/session/ratings", headers=bearer(code), json=body)
-    refused(r, 409, "replay", body["request_id"])
-    # the same request id with other content is a replay too
-    r = client.post("/api/session/ratings", headers=bearer(code), json={**body, "rating": 2})
-    refused(r, 409, "replay")
+    again = client.post("/api/session/ratings", headers=h, json=body)
+    assert (again.status_code, again.json()) == (201, first.json())
     assert snapshot(db) == after_first
     # a new request for a rated video: refused, the rating cannot change
-    r = client.post(
-        "/api/session/ratings", headers=bearer(code), json={**body, "request_id": rid(), "rating": 2}
-    )
+    r = client.post("/api/session/ratings", headers=h, json={**body, "request_id": rid(), "rating": 2})
     refused(r, 409, "already_rated")
     assert snapshot(db) == after_first
-    # replays of the other kinds of request
-    start_request = start_body()
-    assert client.post("/api/participants", json=start_request).status_code == 201
-    after_start = snapshot(db)
-    refused(client.post("/api/participants", json=start_request), 409, "replay")
     for path, extra in (("play", {"position": 3}), ("save", {}), ("resume", {})):
         request = {"request_id": rid(), **extra}
-        assert client.post(f"/api/session/{path}", headers=bearer(code), json=request).status_code in (
-            200,
-            201,
-        )
+        first = client.post(f"/api/session/{path}", headers=h, json=request)
+        assert first.status_code in (200, 201), first.text
         after = snapshot(db)
-        refused(client.post(f"/api/session/{path}", headers=bearer(code), json=request), 409, "replay")
+        again = client.post(f"/api/session/{path}", headers=h, json=request)
+        assert (again.status_code, again.json()) == (first.status_code, first.json()), path
         assert snapshot(db) == after
-    assert after_start != after
+
+
+def test_a_replayed_creation_returns_the_same_resume_code(client, db):
+    """The answer to creating a participant was lost: the retry gets the same resume code and
+    session, and no second (orphan) participant exists."""
+    body = start_body(platform={"platform": "prolific", "pid": "5f1a2b3c4d5e6f7a8b9c0d1e"})
+    first = client.post("/api/participants", json=body)
+    assert first.status_code == 201
+    after = snapshot(db)
+    for _ in range(2):
+        again = client.post("/api/participants", json=body)
+        assert (again.status_code, again.json()) == (201, first.json())
+    assert snapshot(db) == after
+    code = first.json()["resume_code"]
+    assert (
+        client.get("/api/session", headers=bearer(code)).json()["participant"]
+        == first.json()["session"]["participant"]
+    )
+    assert client.get("/api/admin/progress", headers=ADMIN).json()["participants"]["started"] == 1
+
+
+def test_a_replayed_completion_returns_the_same_code(client, db):
+    code, session = start(client)
+    for trial in session["trials"]:
+        rate(client, code, trial)
+    request = {"request_id": rid()}
+    first = client.post("/api/session/complete", headers=bearer(code), json=request)
+    again = client.post("/api/session/complete", headers=bearer(code), json=request)
+    assert first.status_code == again.status_code == 200 and first.json() == again.json()
+
+
+def test_a_request_id_used_for_another_request_is_refused(client, db, ready):
+    """The same request id with other content, or from another participant: refused, and the
+    answer tells nothing of the first request."""
+    code, trial, play_id, _ = ready
+    body = rating_body(trial, play_id)
+    first = client.post("/api/session/ratings", headers=bearer(code), json=body)
+    assert first.status_code == 201
+    after = snapshot(db)
+    r = client.post("/api/session/ratings", headers=bearer(code), json={**body, "rating": 2})
+    refused(r, 409, "reused_request_id", body["request_id"])
+    other, _ = start(client)
+    after = snapshot(db)
+    for path, request in (
+        ("ratings", body),
+        ("play", {"request_id": body["request_id"], "position": 1}),
+        ("save", {"request_id": body["request_id"]}),
+    ):
+        answer = refused(
+            client.post(f"/api/session/{path}", headers=bearer(other), json=request), 409, "reused_request_id"
+        )
+        assert set(answer) == {"error", "message"} and trial["state"] not in answer["message"]
+    creation = start_body()
+    assert client.post("/api/participants", json=creation).status_code == 201
+    after = snapshot(db)
+    refused(
+        client.post("/api/participants", json={**creation, "demographics": {**DEMOGRAPHICS, "age": "71+"}}),
+        409,
+        "reused_request_id",
+    )
+    refused(client.post("/api/session/save", headers=bearer(code), json=creation), 400, "unknown_field")
+    refused(
+        client.post("/api/session/save", headers=bearer(code), json={"request_id": creation["request_id"]}),
+        409,
+        "reused_request_id",
+    )
+    assert snapshot(db) == after
+
+
+def test_the_ledger_holds_no_request_id_and_no_resume_code(client, db):
+    """A copy of the database does not give the resume codes back: the ledger keeps a hash of
+    each request id (the creation's id would give its code), the participants a hash of the code."""
+    body = start_body()
+    r = client.post("/api/participants", json=body)
+    code = r.json()["resume_code"]
+    h = bearer(code)
+    save = {"request_id": rid()}
+    assert client.post("/api/session/save", headers=h, json=save).status_code == 200
+    stored = repr(snapshot(db)) + repr(db.run(lambda tx: tx.all("SELECT * FROM meta")))
+    for secret in (body["request_id"], save["request_id"], code, code.replace("-", "")):
+        assert secret not in stored
 
 
 def test_rating_before_the_video_has_played(client, db):

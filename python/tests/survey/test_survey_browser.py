@@ -3,8 +3,11 @@
 The path: welcome (with Prolific ids in the URL) → consent → demographics → resume code →
 instructions → videos, rated once each has played → "save and continue later" → on another
 device (a new browser profile, phone-sized) the resume code, mistyped first → a reload in the
-middle of a video → the rest → completion code; then the admin view. Screenshots of every
-step go to out/screenshots/survey/<backend>/ (look at them).
+middle of a video → the rest → completion code; then the admin view. On the way the answers to
+the creation, a rating, the save, the resume and the completion are lost (the server applied
+the request, the connection broke before its answer arrived): the page sends each again and
+goes on as if nothing had happened. Screenshots of every step go to
+out/screenshots/survey/<backend>/ (look at them).
 """
 
 from __future__ import annotations
@@ -103,12 +106,33 @@ def rating_for(position: int) -> int:
     return (position * 7) % 10 + 1
 
 
+class LoseAnswers:
+    """Route handler: the first request to each of ``paths`` reaches the server (which applies
+    it) and its answer is lost on the way back (the connection is reset)."""
+
+    def __init__(self, *paths: str):
+        self.waiting = set(paths)
+        self.lost: list[str] = []
+
+    def __call__(self, route) -> None:
+        path = "/" + route.request.url.split("/", 3)[3]
+        if route.request.method == "POST" and path in self.waiting:
+            self.waiting.discard(path)
+            route.fetch()  # the server gets the request and answers; the page never sees it
+            self.lost.append(path)
+            route.abort("connectionreset")
+        else:
+            route.continue_()
+
+
 def test_a_person_takes_the_whole_survey(backend, db_url, stimuli, dist, browser):
     steps = Steps(SHOTS / backend)
     errors: list[str] = []
     clicked: dict[int, tuple[str, int]] = {}
     with ServerProcess(db_url, stimuli) as server:
         laptop = browser(viewport={"width": 1100, "height": 980})
+        lose_laptop = LoseAnswers("/api/participants", "/api/session/ratings", "/api/session/save")
+        laptop.route("**/api/**", lose_laptop)
         page = watch_page(laptop.new_page(), errors)
         page.goto(f"{server.url}/?PROLIFIC_PID=5f1a2b3c4d5e6f7a8b9c0d1e&STUDY_ID=S1&SESSION_ID=X1")
         page.get_by_role("button", name="Start", exact=True).wait_for()
@@ -162,6 +186,8 @@ def test_a_person_takes_the_whole_survey(backend, db_url, stimuli, dist, browser
 
         # another device: a phone-sized screen, the code typed by hand (first with a typo)
         phone = browser(viewport={"width": 390, "height": 780}, is_mobile=True, has_touch=True)
+        lose_phone = LoseAnswers("/api/session/resume", "/api/session/complete")
+        phone.route("**/api/**", lose_phone)
         page = watch_page(phone.new_page(), errors)
         page.goto(server.url + "/")
         page.get_by_role("button", name="I have a resume code").click()
@@ -228,6 +254,10 @@ def test_a_person_takes_the_whole_survey(backend, db_url, stimuli, dist, browser
         rows = httpx.get(server.url + "/api/admin/ratings.json", headers=ADMIN).json()
         people = httpx.get(server.url + "/api/admin/participants.json", headers=ADMIN).json()
     assert errors == []
+    assert sorted(lose_laptop.lost + lose_phone.lost) == sorted(
+        ["/api/participants", "/api/session/ratings", "/api/session/save"]
+        + ["/api/session/resume", "/api/session/complete"]
+    )
     # what the person clicked is what is stored, in the order the person saw the states
     assert len(rows) == 28 and len({r["participant"] for r in rows}) == 1
     for row in rows:

@@ -82,3 +82,15 @@ def test_request_ids():
 def test_pseudonyms_and_completion_codes():
     assert re.fullmatch(r"P[0-9A-HJKMNP-TV-Z]{10}", codes.new_pseudonym())
     assert re.fullmatch(r"[0-9A-HJKMNP-TV-Z]{5}-[0-9A-HJKMNP-TV-Z]{5}", codes.new_completion_code())
+
+
+def test_a_creation_s_code_comes_from_its_request_id():
+    """The same creation request gets the same code; another request, or another survey, another."""
+    code = codes.resume_code_for(KEY, "2f0c4a3e-8b61-4f7e-9d55-0a1b2c3d4e5f")
+    assert code == codes.resume_code_for(KEY, "2f0c4a3e-8b61-4f7e-9d55-0a1b2c3d4e5f")
+    assert codes.check(KEY, code) == code.replace("-", "")
+    made = {codes.resume_code_for(KEY, f"request-{i:012d}") for i in range(2000)}
+    assert len(made) == 2000
+    assert codes.resume_code_for(OTHER, "2f0c4a3e-8b61-4f7e-9d55-0a1b2c3d4e5f") != code
+    with pytest.raises(codes.CodeError):
+        codes.check(OTHER, code)

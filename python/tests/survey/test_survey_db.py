@@ -165,3 +165,82 @@ def test_the_writer_survives_a_hostile_operation(database, what):
     assert isinstance(hostile, BaseException)
     assert later == "klater"
     assert "khostile" not in database.run(_keys)
+
+
+# ----- a study started with schema version 1 goes on after the upgrade ------------------------------
+SCHEMA_V1 = (
+    "CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)",
+    """CREATE TABLE participants (id TEXT PRIMARY KEY, code_hash TEXT NOT NULL UNIQUE, age TEXT NOT NULL,
+        gender TEXT NOT NULL, education TEXT NOT NULL, region TEXT NOT NULL, platform TEXT, platform_pid TEXT,
+        platform_study TEXT, platform_session TEXT, started_ms BIGINT NOT NULL, completed_ms BIGINT,
+        completion_code TEXT, saves INTEGER NOT NULL DEFAULT 0, resumes INTEGER NOT NULL DEFAULT 0)""",
+    """CREATE TABLE trials (participant TEXT NOT NULL REFERENCES participants (id),
+        position INTEGER NOT NULL CHECK (position BETWEEN 1 AND 28), state TEXT NOT NULL,
+        condition TEXT NOT NULL CHECK (condition IN ('control', 'expressive')), play_id TEXT, play_ms BIGINT,
+        plays INTEGER NOT NULL DEFAULT 0, PRIMARY KEY (participant, position),
+        UNIQUE (participant, state, condition))""",
+    """CREATE TABLE ratings (participant TEXT NOT NULL, state TEXT NOT NULL, condition TEXT NOT NULL,
+        position INTEGER NOT NULL, rating INTEGER NOT NULL CHECK (rating BETWEEN 1 AND 10),
+        response_time_ms INTEGER NOT NULL CHECK (response_time_ms >= 0), rated_ms BIGINT NOT NULL,
+        request_id TEXT NOT NULL UNIQUE, PRIMARY KEY (participant, state, condition),
+        UNIQUE (participant, position),
+        FOREIGN KEY (participant, position) REFERENCES trials (participant, position))""",
+    "CREATE TABLE requests (request_id TEXT PRIMARY KEY, participant TEXT, kind TEXT NOT NULL, "
+    "at_ms BIGINT NOT NULL)",
+)
+
+
+def _make_v1(db_url: str) -> None:
+    """A database as schema version 1 left it: one participant, one rating, two requests."""
+    statements = [
+        *SCHEMA_V1,
+        "INSERT INTO meta VALUES ('schema_version', '1'), ('code_key', '" + "ab" * 32 + "')",
+        "INSERT INTO participants (id, code_hash, age, gender, education, region, platform, platform_pid, "
+        "started_ms) VALUES ('POLD0000001', 'h1', '21-30', 'male', 'phd', 'asia', 'mturk', 'A1B2', 1000)",
+        "INSERT INTO trials (participant, position, state, condition, play_id, play_ms, plays) "
+        "VALUES ('POLD0000001', 1, 'joy', 'control', 'play-1', 2000, 1)",
+        "INSERT INTO ratings VALUES ('POLD0000001', 'joy', 'control', 1, 7, 900, 5000, "
+        "'old-rating-request-0001')",
+        "INSERT INTO requests VALUES ('old-start-request-00001', 'POLD0000001', 'start', 1000), "
+        "('old-rating-request-0001', 'POLD0000001', 'rating', 5000)",
+    ]
+    if db_url.startswith("sqlite:///"):
+        import sqlite3
+
+        conn = sqlite3.connect(db_url[len("sqlite:///") :])
+        for statement in statements:
+            conn.execute(statement)
+        conn.commit()
+        conn.close()
+    else:
+        import psycopg
+
+        with psycopg.connect(db_url) as conn:
+            for statement in statements:
+                conn.execute(statement)
+
+
+def test_a_version_1_database_is_upgraded_and_keeps_everything(db_url):
+    from respira.survey import codes
+
+    _make_v1(db_url)
+    db = open_database(db_url)
+    try:
+        assert db.run(lambda tx: tx.one("SELECT value FROM meta WHERE key = 'schema_version'")[0]) == str(
+            SCHEMA_VERSION
+        )
+        rows = db.run(store.rating_rows)
+        assert [(r["participant"], r["state"], r["condition"], r["rating"]) for r in rows] == [
+            ("POLD0000001", "joy", "control", 7)
+        ]
+        assert db.run(store.code_key) == bytes.fromhex("ab" * 32)
+        # the old requests are still known (by their key now): sent again, they are not applied twice
+        ledger = db.run(lambda tx: {r[0] for r in tx.all("SELECT request_id FROM requests")})
+        assert ledger == {
+            codes.request_key("old-start-request-00001"),
+            codes.request_key("old-rating-request-0001"),
+        }
+    finally:
+        db.close()
+    again = open_database(db_url)  # opening an upgraded database again changes nothing
+    again.close()

@@ -1,11 +1,12 @@
 """Reliability on a real server over loopback, on both databases.
 
 * 200 simulated participants at once, each through the whole survey, with random saves and
-  resumes on "another device", reloads (some in the middle of a video), replayed requests and
-  ratings sent before the video has ended; afterwards every acknowledged rating is stored
-  exactly once, and nothing else is.
+  resumes on "another device", reloads (some in the middle of a video), replayed requests (each
+  gets the first answer again) and ratings sent before the video has ended; afterwards every
+  acknowledged rating is stored exactly once, and nothing else is.
 * The same with the server killed by SIGKILL in the middle and started again: every rating
-  acknowledged before the kill is there.
+  acknowledged before the kill is there; a request whose answer the kill lost, sent again, gets
+  the answer it had, so every stored rating is acknowledged and no participant is left behind.
 
 The server runs in a subprocess with its real clock (a rating waits for the video: 250 ms).
 The simulated participants use aiohttp (httpx's async pool slows down badly with hundreds of
@@ -34,7 +35,6 @@ DEADLINE_S = 150  # a bound on each simulation, whatever happens
 @dataclass
 class Ledger:
     acked: dict = field(default_factory=dict)  # (participant, position) → (state, rating)
-    confirmed: dict = field(default_factory=dict)  # stored, the answer lost: a retry met "replay"
     events: Counter = field(default_factory=Counter)
     completed: set = field(default_factory=set)
     transport_errors: int = 0
@@ -87,10 +87,6 @@ class Participant:
         assert r.status_code == 200, r.text
         self.session = r.json()
 
-    def replayed(self, r: Reply) -> bool:
-        """A 409 "replay": sent again after a lost answer, the first one had been applied."""
-        return r.status_code == 409 and r.json()["error"] == "replay"
-
     def acknowledge(self, trial: dict, body: dict, r: Reply) -> None:
         key = (self.session["participant"], trial["position"])
         assert key not in self.ledger.acked
@@ -101,10 +97,7 @@ class Participant:
     async def run(self) -> None:
         rng = self.rng
         await asyncio.sleep(rng.random() * 0.5)
-        while True:
-            r = await self.call("POST", "/api/participants", start_body())
-            if not self.replayed(r):  # (a lost answer leaves an empty participant behind)
-                break
+        r = await self.call("POST", "/api/participants", start_body())  # a lost answer: the same code
         assert r.status_code == 201, r.text
         self.code, self.session = r.json()["resume_code"], r.json()["session"]
         while self.session["next_position"] is not None:
@@ -112,11 +105,11 @@ class Participant:
             dice = rng.random()
             if dice < 0.03:  # save; come back later on another device
                 r = await self.call("POST", "/api/session/save", {"request_id": rid()}, self.code)
-                assert r.status_code == 200 or self.replayed(r), r.text
+                assert r.status_code == 200, r.text
                 await asyncio.sleep(rng.random() * 0.5)
                 typed = self.code.lower().replace("-", " ")
                 r = await self.call("POST", "/api/session/resume", {"request_id": rid()}, typed)
-                assert r.status_code == 200 or self.replayed(r), r.text
+                assert r.status_code == 200, r.text
                 await self.reload()
                 self.ledger.events["save+resume"] += 1
                 continue
@@ -127,9 +120,6 @@ class Participant:
             r = await self.call(
                 "POST", "/api/session/play", {"request_id": rid(), "position": trial["position"]}, self.code
             )
-            if r.status_code == 409:  # a replay after a lost answer
-                await self.reload()
-                continue
             assert r.status_code == 201, r.text
             granted = r.json()
             body = {
@@ -156,20 +146,14 @@ class Participant:
                 continue
             await asyncio.sleep(granted["min_watch_ms"] / 1000 + rng.random() * 0.15)
             r = await self.call("POST", "/api/session/ratings", body, self.code)
-            if r.status_code == 201:
-                self.acknowledge(trial, body, r)
-                if rng.random() < 0.05:  # the same request again
-                    again = await self.call("POST", "/api/session/ratings", body, self.code)
-                    assert self.replayed(again), again.text
-                    self.ledger.events["replay"] += 1
-            elif self.replayed(r):
-                key = (self.session["participant"], trial["position"])
-                self.ledger.confirmed[key] = (trial["state"], body["rating"])
-                await self.reload()
-            else:
-                raise AssertionError(f"rating refused: {r.status_code} {r.text}")
+            assert r.status_code == 201, f"rating refused: {r.status_code} {r.text}"
+            self.acknowledge(trial, body, r)
+            if rng.random() < 0.05:  # the same request again: the same answer, nothing changed
+                again = await self.call("POST", "/api/session/ratings", body, self.code)
+                assert (again.status_code, again.json()) == (201, r.json()), again.text
+                self.ledger.events["replay"] += 1
         r = await self.call("POST", "/api/session/complete", {"request_id": rid()}, self.code)
-        assert r.status_code == 200 or self.replayed(r), r.text
+        assert r.status_code == 200, r.text
         await self.reload()
         assert self.session["completed"]
         self.ledger.completed.add(self.session["participant"])
@@ -195,6 +179,14 @@ def stored_ratings(db_url: str) -> list[dict]:
     db = open_database(db_url)
     try:
         return db.run(store.rating_rows)
+    finally:
+        db.close()
+
+
+def stored_participants(db_url: str) -> list[dict]:
+    db = open_database(db_url)
+    try:
+        return db.run(store.participant_rows)
     finally:
         db.close()
 
@@ -237,8 +229,7 @@ def check_exactly_once(rows: list[dict], ledger: Ledger, n: int) -> dict:
     assert len(by_key) == len(rows)
     for key, value in ledger.acked.items():
         assert by_key.get(key) == value, f"acknowledged {key} = {value}, stored {by_key.get(key)}"
-    for key, value in ledger.confirmed.items():  # the same request, sent twice: the first one counted
-        assert by_key.get(key) == value
+    assert len(ledger.acked) == len(rows), "a rating is stored that was never acknowledged"
     assert len(ledger.completed) == n
     assert len(rows) == 28 * n
     assert Counter(r["participant"] for r in rows) == Counter({p: 28 for p in ledger.completed})
@@ -256,7 +247,7 @@ def test_200_participants_at_once(db_url, stimuli, dist):
     rows = stored_ratings(db_url)
     check_exactly_once(rows, ledger, n)
     # nothing was lost on the way: every rating stored was acknowledged
-    assert len(ledger.acked) == 28 * n and not ledger.confirmed and ledger.transport_errors == 0
+    assert len(ledger.acked) == 28 * n and ledger.transport_errors == 0
     assert exported == rows
     assert (
         csv_text.splitlines()[0] == ",".join(store.RATING_COLUMNS)
@@ -297,7 +288,9 @@ def test_sigkill_in_the_middle(db_url, stimuli, dist):
     by_key = check_exactly_once(rows, ledger, n)
     for key, value in before_kill.items():
         assert by_key.get(key) == value, f"acknowledged before the kill, then lost: {key}"
+    people = stored_participants(db_url)
+    assert len(people) == n, "a participant was created twice (a lost answer to a creation)"
     print(
         f"\nkilled after {len(before_kill)} acknowledged ratings; {ledger.transport_errors} requests "
-        f"sent again; {len(ledger.confirmed)} stored whose answer was lost"
+        "sent again"
     )

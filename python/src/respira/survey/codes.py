@@ -58,6 +58,18 @@ def new_resume_code(key: bytes) -> str:
     return format_code(body + _tag(key, body))
 
 
+def resume_code_for(key: bytes, request_id: str) -> str:
+    """The resume code of the participant created by the request ``request_id``: 80 bits of an
+    HMAC of the request id under the survey's key, and the tag. Derived, not drawn, so that the
+    creation sent again (its answer was lost) gets the same code back — while the database keeps
+    neither the code nor the request id (only their hashes), so a copy of it gives no code back.
+    The request id is as secret as the code it makes (the page uses ``crypto.randomUUID()``)."""
+    digest = hmac.new(key, b"respira-resume-code:" + request_id.encode("ascii"), hashlib.sha256).digest()
+    value = int.from_bytes(digest[:10], "big")  # 80 bits
+    body = "".join(ALPHABET[(value >> (5 * (BODY_LENGTH - 1 - i))) & 31] for i in range(BODY_LENGTH))
+    return format_code(body + _tag(key, body))
+
+
 def normalise(text: str) -> str:
     """The 20 canonical characters of a typed code; :class:`CodeError` if it cannot be one."""
     if not isinstance(text, str):
@@ -107,6 +119,20 @@ def new_completion_code() -> str:
 def new_token() -> str:
     """A random token (play ids), 128 bits, URL-safe."""
     return secrets.token_urlsafe(16)
+
+
+def request_key(request_id: str) -> str:
+    """What the replay ledger keeps of a request id: its SHA-256 (hex)."""
+    return hashlib.sha256(("respira-request:" + request_id).encode("ascii")).hexdigest()
+
+
+def fingerprint(kind: str, who: str | None, params: dict) -> str:
+    """What a request asks, to tell the same request sent again from another one that reuses its
+    id: the SHA-256 of its kind, its participant (the code's hash) and its parameters."""
+    import json
+
+    text = json.dumps([kind, who, params], sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+    return hashlib.sha256(text.encode("ascii")).hexdigest()
 
 
 def valid_request_id(value: object) -> bool:

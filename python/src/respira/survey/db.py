@@ -39,7 +39,7 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import urlsplit
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 SCHEMA = (
     """CREATE TABLE IF NOT EXISTS meta (
@@ -83,12 +83,35 @@ SCHEMA = (
         PRIMARY KEY (participant, state, condition),
         UNIQUE (participant, position),
         FOREIGN KEY (participant, position) REFERENCES trials (participant, position))""",
+    # the replay ledger: request_id is the request's key (codes.request_key: the SHA-256 of the id
+    # the client made); fingerprint what it asked (codes.fingerprint); answer its result (JSON),
+    # which the same request sent again gets back
     """CREATE TABLE IF NOT EXISTS requests (
         request_id TEXT PRIMARY KEY,
         participant TEXT,
         kind TEXT NOT NULL,
-        at_ms BIGINT NOT NULL)""",
+        at_ms BIGINT NOT NULL,
+        fingerprint TEXT,
+        answer TEXT)""",
 )
+
+
+def _migrate_1(tx: Tx) -> None:
+    """Schema 1 → 2: the ledger keeps each request's answer and fingerprint, and the hash of its
+    id instead of the id (rows of version 1 have neither answer nor fingerprint: sent again,
+    they are refused as replays, as version 1 did)."""
+    from .codes import request_key
+
+    tx.execute("ALTER TABLE requests ADD COLUMN fingerprint TEXT")
+    tx.execute("ALTER TABLE requests ADD COLUMN answer TEXT")
+    for (request_id,) in tx.all("SELECT request_id FROM requests"):
+        tx.execute(
+            "UPDATE requests SET request_id = ? WHERE request_id = ?", (request_key(request_id), request_id)
+        )
+
+
+#: version → the function that brings a database of that version to the next one
+MIGRATIONS: dict[int, Callable[[Tx], None]] = {1: _migrate_1}
 
 
 class DatabaseError(RuntimeError):
@@ -226,10 +249,14 @@ def _check_version(tx: Tx) -> None:
         (str(SCHEMA_VERSION),),
     )
     version = int(tx.one("SELECT value FROM meta WHERE key = 'schema_version'")[0])
-    if version != SCHEMA_VERSION:
+    if version > SCHEMA_VERSION:
         raise DatabaseError(
             f"the database has schema version {version}; this program knows version {SCHEMA_VERSION}"
         )
+    while version < SCHEMA_VERSION:  # in the same transaction: all of it, or nothing
+        MIGRATIONS[version](tx)
+        version += 1
+        tx.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(version),))
 
 
 # ----- SQLite ---------------------------------------------------------------------------------

@@ -177,9 +177,13 @@ class Survey:
             self.db = None
 
     async def write(self, op, *args: Any) -> Any:
-        """Run a mutating operation: its committed result; DatabaseBusy (503) if it could not
-        begin within the write timeout (then it was not applied)."""
-        return await self.db.write(op, *args, timeout=self.config.write_timeout)
+        """Run a mutating operation: its committed result — or, for a request applied before
+        (sent again after a lost answer), the result it had then; DatabaseBusy (503) if it
+        could not begin within the write timeout (then it was not applied)."""
+        try:
+            return await self.db.write(op, *args, timeout=self.config.write_timeout)
+        except store.Replayed as replayed:
+            return replayed.answer
 
     async def read(self, op, *args: Any) -> Any:
         return await self.db.read(op, *args, timeout=self.config.write_timeout)
@@ -289,18 +293,21 @@ class Survey:
             unknown = sorted(set(platform) - {"platform", "pid", "study", "session"}, key=repr)
             if unknown:
                 raise Refusal(400, "bad_platform", f"field 'platform': unknown field {_quote(unknown[0])}")
-        code = codes.new_resume_code(self.key)
+        # the code is derived from the request id: the creation sent again gets the same one
+        code = codes.resume_code_for(self.key, request_id)
         code_hash = codes.code_hash(codes.normalise(code))
-        await self.write(
+        claim = store.Claim.of(
+            request_id, "start", None, {"demographics": demographics, "platform": platform, "consent": True}
+        )
+        session = await self.write(
             store.create_participant,
             now_ms(),
-            request_id,
+            claim,
             code_hash,
             demographics,
             platform,
             store.random_trials(),
         )
-        session = await self.read(store.session, code_hash)
         return SafeJSONResponse({"resume_code": code, "session": self.decorate(session)}, status_code=201)
 
     async def get_session(self, request: Request) -> Response:
@@ -315,7 +322,8 @@ class Survey:
             body = await _json(request)
             request_id = _request_id(body)
             _only(body, "request_id")
-            session = await self.write(store.note_visit, now_ms(), request_id, code_hash, kind)
+            claim = store.Claim.of(request_id, kind, code_hash, {})
+            session = await self.write(store.note_visit, now_ms(), claim, code_hash, kind)
             return SafeJSONResponse(self.decorate(session))
 
         return endpoint
@@ -326,9 +334,16 @@ class Survey:
         request_id = _request_id(body)
         position = _int(body, "position", 1, N_TRIALS, f"a trial position from 1 to {N_TRIALS}")
         _only(body, "request_id", "position")
-        granted = await self.write(store.grant_play, now_ms(), request_id, code_hash, position)
-        stim = self.stimuli[granted.pop("state"), granted.pop("condition")]
-        answer = {**granted, "state": stim.state, "video": stim.url, "min_watch_ms": stim.min_watch_ms}
+        claim = store.Claim.of(request_id, "play", code_hash, {"position": position})
+        granted = await self.write(store.grant_play, now_ms(), claim, code_hash, position)
+        stim = self.stimuli[granted["state"], granted["condition"]]  # the condition stays here
+        answer = {
+            "position": granted["position"],
+            "state": stim.state,
+            "play_id": granted["play_id"],
+            "video": stim.url,
+            "min_watch_ms": stim.min_watch_ms,
+        }
         return SafeJSONResponse(answer, status_code=201)
 
     async def rate(self, request: Request) -> Response:
@@ -349,10 +364,12 @@ class Survey:
         if not isinstance(play_id, str) or not PLAY_ID.fullmatch(play_id):
             raise Refusal(400, "bad_play_id", f"field 'play_id': {_show(play_id)} is not a play id")
         _only(body, "request_id", "position", "state", "rating", "response_time_ms", "play_id")
+        asked = {"position": position, "state": state, "play_id": play_id, "rating": rating, "rt": rt}
+        claim = store.Claim.of(request_id, "rating", code_hash, asked)
         stored = await self.write(
             store.record_rating,
             now_ms(),
-            request_id,
+            claim,
             code_hash,
             position,
             state,
@@ -368,7 +385,8 @@ class Survey:
         body = await _json(request)
         request_id = _request_id(body)
         _only(body, "request_id")
-        done = await self.write(store.complete, now_ms(), request_id, code_hash)
+        claim = store.Claim.of(request_id, "complete", code_hash, {})
+        done = await self.write(store.complete, now_ms(), claim, code_hash)
         if self.config.completion_url:
             done["completion_url"] = self.config.completion_url
         return SafeJSONResponse(done)

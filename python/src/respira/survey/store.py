@@ -2,9 +2,12 @@
 
 Each function here is an *operation* (see ``db.py``): it runs inside one transaction and either
 returns or raises :class:`Refusal`, in which case nothing it did is kept. Every mutating request
-carries a client-generated ``request_id`` that is claimed in the ``requests`` table in the same
-transaction: a request that comes again (a replay, or a retry whose answer was lost) is refused
-with ``409 replay`` and changes nothing, whatever it asks.
+carries a client-generated ``request_id``, claimed in the ``requests`` table (the replay ledger)
+in the same transaction as its effect, together with its answer. The same request sent again
+(a retry whose answer was lost, a replay) raises :class:`Replayed` with that answer, which the
+server sends as the first time, and changes nothing; the id with another request (other
+content, another participant) is refused with ``409 reused_request_id``. The ledger keeps the
+SHA-256 of each id, never the id (a creation's id gives its resume code: ``codes.resume_code_for``).
 
 Rules the operations enforce (the participant is the one whose resume code came with the request):
 
@@ -17,6 +20,7 @@ Rules the operations enforce (the participant is the one whose resume code came 
 
 from __future__ import annotations
 
+import json
 import secrets
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -91,16 +95,62 @@ def code_key(tx: Tx) -> bytes:
     return bytes.fromhex(tx.one("SELECT value FROM meta WHERE key = 'code_key'")[0])
 
 
-def _claim(tx: Tx, request_id: str, participant: str | None, kind: str, now: int) -> None:
+@dataclass(frozen=True)
+class Claim:
+    """A mutating request as the ledger knows it: the id the client made (only for messages),
+    its key (``codes.request_key``) and its fingerprint (``codes.fingerprint``)."""
+
+    request_id: str
+    key: str
+    fingerprint: str
+
+    @classmethod
+    def of(cls, request_id: str, kind: str, who: str | None, params: dict) -> Claim:
+        return cls(request_id, codes.request_key(request_id), codes.fingerprint(kind, who, params))
+
+
+class Replayed(Exception):
+    """The request was applied before: ``answer`` is what it returned then."""
+
+    def __init__(self, answer: Any):
+        super().__init__("replayed")
+        self.answer = answer
+
+
+def _claim(tx: Tx, claim: Claim, participant: str | None, kind: str, now: int) -> None:
+    """Claim the request, or raise Replayed (the same request again) or 409 (its id reused)."""
     if (
         tx.execute(
-            "INSERT INTO requests (request_id, participant, kind, at_ms) VALUES (?, ?, ?, ?) "
+            "INSERT INTO requests (request_id, participant, kind, at_ms, fingerprint) VALUES (?, ?, ?, ?, ?) "
             "ON CONFLICT DO NOTHING",
-            (request_id, participant, kind, now),
+            (claim.key, participant, kind, now, claim.fingerprint),
         )
-        != 1
+        == 1
     ):
-        raise Refusal(409, "replay", f"request {request_id} was already received; it is not applied twice")
+        return
+    fingerprint, answer = tx.one(
+        "SELECT fingerprint, answer FROM requests WHERE request_id = ?", (claim.key,)
+    )
+    if fingerprint is not None and fingerprint != claim.fingerprint:
+        raise Refusal(
+            409,
+            "reused_request_id",
+            f"request id {claim.request_id} was already used for another request; make a new one",
+        )
+    if answer is None:  # applied by schema version 1, which kept no answers
+        raise Refusal(
+            409, "replay", f"request {claim.request_id} was already received; it is not applied twice"
+        )
+    raise Replayed(json.loads(answer))
+
+
+def _answer(tx: Tx, claim: Claim, result: Any) -> Any:
+    """Keep the request's result in the ledger, in the transaction of its effect; the result."""
+    tx.execute(
+        "UPDATE requests SET answer = ? WHERE request_id = ?",
+        (json.dumps(result, separators=(",", ":")), claim.key),
+    )
+    return result
 
 
 @dataclass(frozen=True)
@@ -122,17 +172,17 @@ def _participant(tx: Tx, code_hash: str, lock: bool) -> Participant:
 def create_participant(
     tx: Tx,
     now: int,
-    request_id: str,
+    claim: Claim,
     code_hash: str,
     demographics: dict[str, str],
     platform: dict[str, str | None] | None,
     trials: list[tuple[int, str, str]],
-) -> str:
-    """Store a consenting participant and their randomised trials; their pseudonym."""
+) -> dict[str, Any]:
+    """Store a consenting participant and their randomised trials; their session."""
     pseudonym = codes.new_pseudonym()
     while tx.one("SELECT 1 FROM participants WHERE id = ?", (pseudonym,)):  # 2^-50: for form's sake
         pseudonym = codes.new_pseudonym()
-    _claim(tx, request_id, pseudonym, "start", now)
+    _claim(tx, claim, pseudonym, "start", now)
     platform = platform or {}
     tx.execute(
         "INSERT INTO participants (id, code_hash, age, gender, education, region, platform, "
@@ -157,7 +207,7 @@ def create_participant(
             "INSERT INTO trials (participant, position, state, condition) VALUES (?, ?, ?, ?)",
             (pseudonym, position, state, condition),
         )
-    return pseudonym
+    return _answer(tx, claim, _session(tx, Participant(pseudonym, None, None)))
 
 
 def session(tx: Tx, code_hash: str) -> dict[str, Any]:
@@ -190,14 +240,14 @@ def _session(tx: Tx, p: Participant) -> dict[str, Any]:
     }
 
 
-def note_visit(tx: Tx, now: int, request_id: str, code_hash: str, kind: str) -> dict[str, Any]:
+def note_visit(tx: Tx, now: int, claim: Claim, code_hash: str, kind: str) -> dict[str, Any]:
     """``kind`` ``save`` (the participant chose to stop and come back) or ``resume`` (they came
     back with their code); counted for the progress view. Returns the session."""
     p = _participant(tx, code_hash, lock=True)
-    _claim(tx, request_id, p.id, kind, now)
+    _claim(tx, claim, p.id, kind, now)
     column = {"save": "saves", "resume": "resumes"}[kind]
     tx.execute(f"UPDATE participants SET {column} = {column} + 1 WHERE id = ?", (p.id,))
-    return _session(tx, p)
+    return _answer(tx, claim, _session(tx, p))
 
 
 def _next_position(tx: Tx, participant: str) -> int | None:
@@ -210,10 +260,11 @@ def _next_position(tx: Tx, participant: str) -> int | None:
     return row[0] if row else None
 
 
-def grant_play(tx: Tx, now: int, request_id: str, code_hash: str, position: int) -> dict[str, Any]:
-    """Start (or restart) the video of trial ``position``, which must be the next one to rate."""
+def grant_play(tx: Tx, now: int, claim: Claim, code_hash: str, position: int) -> dict[str, Any]:
+    """Start (or restart) the video of trial ``position``, which must be the next one to rate.
+    The result names the trial's condition (to find its video): the server does not pass it on."""
     p = _participant(tx, code_hash, lock=True)
-    _claim(tx, request_id, p.id, "play", now)
+    _claim(tx, claim, p.id, "play", now)
     nxt = _next_position(tx, p.id)
     if nxt is None:
         raise Refusal(409, "all_rated", "every video of this session is already rated")
@@ -240,13 +291,15 @@ def grant_play(tx: Tx, now: int, request_id: str, code_hash: str, position: int)
     state, condition = tx.one(
         "SELECT state, condition FROM trials WHERE participant = ? AND position = ?", (p.id, position)
     )
-    return {"position": position, "state": state, "condition": condition, "play_id": play_id}
+    return _answer(
+        tx, claim, {"position": position, "state": state, "condition": condition, "play_id": play_id}
+    )
 
 
 def record_rating(
     tx: Tx,
     now: int,
-    request_id: str,
+    claim: Claim,
     code_hash: str,
     position: int,
     state: str,
@@ -259,7 +312,7 @@ def record_rating(
     condition is the trial's, never named by the participant), given after its play
     ``play_id`` had time to finish."""
     p = _participant(tx, code_hash, lock=True)
-    _claim(tx, request_id, p.id, "rating", now)
+    _claim(tx, claim, p.id, "rating", now)
     row = tx.one(
         "SELECT state, condition, play_id, play_ms FROM trials WHERE participant = ? AND position = ?",
         (p.id, position),
@@ -295,27 +348,31 @@ def record_rating(
     inserted = tx.execute(
         "INSERT INTO ratings (participant, state, condition, position, rating, response_time_ms, rated_ms, "
         "request_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT DO NOTHING",
-        (p.id, state, condition, position, rating, response_time_ms, now, request_id),
+        (p.id, state, condition, position, rating, response_time_ms, now, claim.key),
     )
     if inserted != 1:
         raise Refusal(409, "already_rated", f"trial {position} ({state}) is already rated")
     nxt = _next_position(tx, p.id)
     rated = tx.one("SELECT COUNT(*) FROM ratings WHERE participant = ?", (p.id,))[0]
-    return {
-        "position": position,
-        "state": state,
-        "rating": rating,
-        "rated_at": iso(now),
-        "rated": rated,
-        "total": N_TRIALS,
-        "next_position": nxt,
-    }
+    return _answer(
+        tx,
+        claim,
+        {
+            "position": position,
+            "state": state,
+            "rating": rating,
+            "rated_at": iso(now),
+            "rated": rated,
+            "total": N_TRIALS,
+            "next_position": nxt,
+        },
+    )
 
 
-def complete(tx: Tx, now: int, request_id: str, code_hash: str) -> dict[str, Any]:
+def complete(tx: Tx, now: int, claim: Claim, code_hash: str) -> dict[str, Any]:
     """Close the session once all 28 videos are rated; the completion code (the same each time)."""
     p = _participant(tx, code_hash, lock=True)
-    _claim(tx, request_id, p.id, "complete", now)
+    _claim(tx, claim, p.id, "complete", now)
     rated = tx.one("SELECT COUNT(*) FROM ratings WHERE participant = ?", (p.id,))[0]
     if rated < N_TRIALS:
         raise Refusal(409, "incomplete", f"{N_TRIALS - rated} of the {N_TRIALS} videos are not rated yet")
@@ -325,7 +382,7 @@ def complete(tx: Tx, now: int, request_id: str, code_hash: str) -> dict[str, Any
         tx.execute(
             "UPDATE participants SET completed_ms = ?, completion_code = ? WHERE id = ?", (now, code, p.id)
         )
-    return {"completion_code": code}
+    return _answer(tx, claim, {"completion_code": code})
 
 
 # ----- the researcher's view ------------------------------------------------------------------
