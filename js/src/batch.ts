@@ -13,16 +13,16 @@
  * commands at the same times, whatever the step sizes (a boundary less than 1e-10 s ahead
  * counts as reached, as for a `Breather`).
  *
- * Memory: 56 bytes per breather (rate, depth, the run's start, period, end and anchor, each a
- * `Float64Array`), plus 16 when the layer is irregular (amplitude factor, noise hash, run
- * count), 4 for keyframe cycles of more than 8 inner knots (the cached knot interval), 8 for
- * per-breather balances, 8–16 once `at_cycle_end` changes have been given, and 48 once
- * immediate depth changes have glided (the glides, and the depths they give now; kept for the
- * next glide, where Python drops them).
+ * Memory: 72 bytes per breather (rate, depth, the run's start, period and its reciprocal, end,
+ * anchor and span, each a `Float64Array`), plus 16 when the layer is irregular (amplitude
+ * factor, noise hash, run count), 4 for keyframe cycles of more than 8 inner knots (the cached
+ * knot interval), 8 for per-breather balances, 8–16 once `at_cycle_end` changes have been
+ * given, and 48 once immediate depth changes have glided (the glides, and the depths and spans
+ * they give now; kept for the next glide, where Python drops them).
  *
- * Arithmetic: the same formulas as Python's batch, but for the kernel's speed-ups (products by
- * the reciprocals of the knot intervals and of τa, a polynomial cosine): they differ from it by
- * rounding only (about 1e-16).
+ * Arithmetic: the same formulas as Python's batch, but for the kernels' speed-ups (products by
+ * the reciprocals of the period, of the knot intervals and of τa, each interval's shape as a
+ * polynomial in τ − τ_k, a polynomial sine): they differ from it by rounding only (about 1e-16).
  *
  * @module
  */
@@ -381,31 +381,40 @@ function checkOut(what: string, out: Floats, need: number, per: string): void {
 }
 
 /**
- * cos(π·a) for a ∈ [0, 1], as −sin(x) with x = π(a − ½) ∈ [−π/2, π/2] by its Taylor series to
- * x²¹ (the first term left out is below 3e-16), evaluated by Estrin's scheme: within 5e-16 of
- * `Math.cos(Math.PI * a)` (tested), and about three times as fast in a loop (`Math.cos` reduces
- * its argument for any angle; this needs none). Sine cycles are the only users.
- * @internal
+ * sin(x) for x ∈ [−π/2, π/2], by the minimax odd polynomial of degree 17 (within 2e-19 of sin
+ * on the interval; its first coefficient one unit in the last place from the fit's, so that
+ * sin(±π/2) comes out ±1 exactly), evaluated by Estrin's scheme: the pairs are independent, so
+ * the chain of dependent operations is short. Sine cycles are its only users.
  */
-export function cosPi(a: number): number {
-  const x = Math.PI * (a - 0.5);
+function sinHalf(x: number): number {
   const z = x * x;
   const z2 = z * z;
   const z4 = z2 * z2;
-  const z8 = z4 * z4;
-  // Estrin's scheme: the pairs are independent, so the chain of dependent operations is short
-  const p0 = -1 + z * (1 / 6);
-  const p1 = -1 / 120 + z * (1 / 5040);
-  const p2 = -1 / 362880 + z * (1 / 39916800);
-  const p3 = -1 / 6227020800 + z * (1 / 1307674368000);
-  const p4 = -1 / 355687428096000 + z * (1 / 121645100408832000);
-  const p5 = -1 / 51090942171709440000;
-  return (p0 + z2 * p1 + z4 * (p2 + z2 * p3) + z8 * (p4 + z2 * p5)) * x;
+  const q =
+    -0.16666666666666663 +
+    z * 0.008333333333333115 +
+    z2 * (-0.00019841269841185962 + z * 2.7557319207787027e-6) +
+    z4 *
+      (-2.505210660664464e-8 +
+        z * 1.6058927836772275e-10 +
+        z2 * (-7.642712934980306e-13 + z * 2.718496439404076e-15));
+  return x + x * (z * q);
+}
+
+/**
+ * cos(π·a) for a ∈ [0, 1], as −sin(x) with x = π(a − ½) ∈ [−π/2, π/2] by {@link sinHalf}:
+ * within 5e-16 of `Math.cos(Math.PI * a)` (tested), and several times as fast in a loop
+ * (`Math.cos` reduces its argument for any angle; this needs none).
+ * @internal
+ */
+export function cosPi(a: number): number {
+  return -sinHalf(Math.PI * (a - 0.5));
 }
 
 const PIECEWISE = 0; // linear, keyframe: straight between knots
 const SINE = 1;
 const SPLINE = 2;
+const HALF_PI = 1.5707963267948966; // π/2
 
 /**
  * `n` breathers playing one looping layer, advanced together over typed arrays (Python:
@@ -447,8 +456,10 @@ export class BreatherBatch {
   private readonly _hi: Float64Array;
   private readonly _start: Float64Array;
   private readonly _period: Float64Array;
+  private readonly _inv: Float64Array; // 1 / period
   private readonly _end: Float64Array;
   private readonly _anchor: Float64Array;
+  private readonly _span: Float64Array; // (hi − lo) · amplitude: the run's span of the depth in force
   private readonly _amp: Float64Array | null;
   private readonly _hash: Uint32Array | null;
   private readonly _runs: Uint32Array | null;
@@ -461,8 +472,10 @@ export class BreatherBatch {
   private _glideHi: Float64Array | null;
   private _glideT0: Float64Array | null;
   private _glideDur: Float64Array | null;
-  private _nowLo: Float64Array | null; // the depth now while depths glide
-  private _nowHi: Float64Array | null;
+  private _nowLo: Float64Array | null; // the depth now while depths glide, and its span
+  private _nowSpan: Float64Array | null;
+  // the kernels' numbers (see ARGS), written here so that V8 reads them unboxed
+  private readonly _args: Float64Array;
   private _gliding: boolean;
   private _glideUntil: number; // every glide has ended at this time
   // the depth found by _depthAt
@@ -545,12 +558,16 @@ export class BreatherBatch {
     }
     this._start = start;
     this._period = period;
+    this._inv = period.map((T) => 1.0 / T);
     this._end = end;
     this._anchor = new Float64Array(n); // the first run has no anchor
     this._seg = this._shape.inner > FEW_KNOTS ? new Int32Array(n) : null;
     this._pendingRate = this._pendingLo = this._pendingHi = null;
     this._glideLo = this._glideHi = this._glideT0 = this._glideDur = null;
-    this._nowLo = this._nowHi = null;
+    this._nowLo = this._nowSpan = null;
+    this._span = new Float64Array(n);
+    for (let i = 0; i < n; i++) this._respan(i);
+    this._args = argsOf(this._shape);
     this._gliding = false;
     this._glideUntil = -Infinity;
     this._dlo = this._dhi = 0.0;
@@ -682,7 +699,9 @@ export class BreatherBatch {
     }
     this._start[i] = tb;
     this._period[i] = period;
+    this._inv[i] = 1.0 / period;
     this._end[i] = tb + period + this._pauseIn + this._pauseEx; // this order, exactly
+    this._respan(i);
     this._depthAt(i, tb);
     let span = this._dhi - this._dlo;
     if (irr > 0.0) span *= amp;
@@ -729,6 +748,7 @@ export class BreatherBatch {
       const start = t - x2;
       this._start[i] = start;
       this._period[i] = next;
+      this._inv[i] = 1.0 / next;
       this._end[i] = start + next + p1 + p2;
       this._rate[i] = rate[j];
     }
@@ -805,6 +825,7 @@ export class BreatherBatch {
       glideDur[i] = ramp;
       this._lo[i] = lo[j];
       this._hi[i] = hi[j];
+      this._respan(i);
     }
     this._glideUntil = Math.max(this._glideUntil, t + ramp);
   }
@@ -837,6 +858,13 @@ export class BreatherBatch {
     return Int32Array.from(idx);
   }
 
+  /** `_span[i]` from the depth in force and the run's amplitude. */
+  private _respan(i: number): void {
+    const amp = this._amp;
+    const span = this._hi[i] - this._lo[i];
+    this._span[i] = amp === null ? span : span * amp[i];
+  }
+
   /** The depth (lo, hi) of breather `i` at time `t`, into `_dlo`, `_dhi` (`Ramp.value`'s glide). */
   private _depthAt(i: number, t: number): void {
     let lo = this._lo[i];
@@ -864,16 +892,15 @@ export class BreatherBatch {
   /** `Run.volume` of breather `i` at time `t` (the scalar twin of {@link evaluate}). */
   private _volumeAt(i: number, t: number): number {
     const { code, table, last, peak, invAnchorTau } = this._shape;
-    const T = this._period[i];
     let x = t - this._start[i];
     const p1 = this._pauseIn;
     if (p1 !== 0.0) {
       // the time spent in the post-inspiratory pause does not advance τ
-      let paused = x - T * peak;
+      let paused = x - this._period[i] * peak;
       paused = paused < 0.0 ? 0.0 : paused > p1 ? p1 : paused;
       x -= paused;
     }
-    let tau = x / T;
+    let tau = x * this._inv[i];
     tau = tau < 0.0 ? 0.0 : tau > 1.0 ? 1.0 : tau;
     let found = 0; // #{interval starts ≤ τ}: bisect_right − 1 is the interval, clamped to the last
     let hi = last + 1;
@@ -884,17 +911,17 @@ export class BreatherBatch {
     }
     const k = found > 0 ? found - 1 : 0;
     const row = ROW * k;
-    const a = (tau - table[row]) * table[row + INV_H];
+    const u = tau - table[row];
     let s: number;
-    if (code === PIECEWISE) s = table[row + DY] * a + table[row + Y0];
-    else if (code === SINE) s = table[row + DY] * (0.5 - 0.5 * cosPi(a)) + table[row + Y0];
-    else s = ((table[row + C3] * a + table[row + C2]) * a + table[row + C1]) * a + table[row + Y0];
+    if (code === PIECEWISE) s = table[row + E1] * u + table[row + Y0];
+    else if (code === SINE) s = table[row + E1] * sinHalf(u * table[row + E2] - HALF_PI) + table[row + Y0];
+    else s = ((table[row + E3] * u + table[row + E2]) * u + table[row + E1]) * u + table[row + Y0];
     this._depthAt(i, t);
     let span = this._dhi - this._dlo;
     if (this._amp !== null) span *= this._amp[i];
     let v = span * s + this._dlo;
-    const w = 1.0 - tau * invAnchorTau; // the anchor, decaying over the inspiration
-    v += this._anchor[i] * ((w + Math.abs(w)) * 0.5);
+    const w = 0.5 - tau * (0.5 * invAnchorTau); // the anchor, decaying over the inspiration
+    v += this._anchor[i] * (w + Math.abs(w));
     return v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v;
   }
 
@@ -905,49 +932,65 @@ export class BreatherBatch {
    */
   private _evaluate(out: Floats, stride: 1 | 2): void {
     const t = this._time;
+    const n = this.n;
     let lo = this._lo;
-    let hi = this._hi;
+    let span = this._span;
     if (this._gliding && t < this._glideUntil) {
-      const nowLo = this._nowLo ?? (this._nowLo = new Float64Array(this.n));
-      const nowHi = this._nowHi ?? (this._nowHi = new Float64Array(this.n));
-      for (let i = 0; i < this.n; i++) {
+      const nowLo = this._nowLo ?? (this._nowLo = new Float64Array(n));
+      const nowSpan = this._nowSpan ?? (this._nowSpan = new Float64Array(n));
+      const amp = this._amp;
+      for (let i = 0; i < n; i++) {
         this._depthAt(i, t);
         nowLo[i] = this._dlo;
-        nowHi[i] = this._dhi;
+        nowSpan[i] = amp === null ? this._dhi - this._dlo : (this._dhi - this._dlo) * amp[i];
       }
       lo = nowLo;
-      hi = nowHi;
+      span = nowSpan;
     }
     const b = this._balance;
-    evaluate(
-      out,
-      stride,
-      t,
-      this.n,
-      this._start,
-      this._period,
-      lo,
-      hi,
-      this._anchor,
-      this._amp,
-      this._seg,
-      this._shape,
-      stride === 1 ? null : this._balances,
-      stride === 1 ? 1.0 : Math.min(1.0, 2.0 * b),
-      stride === 1 ? 1.0 : Math.min(1.0, 2.0 * (1.0 - b)),
-    );
+    const args = this._args;
+    args[A_TIME] = t;
+    args[A_CHEST] = stride === 1 ? 1.0 : Math.min(1.0, 2.0 * b);
+    args[A_BELLY] = stride === 1 ? 1.0 : Math.min(1.0, 2.0 * (1.0 - b));
+    const shape = this._shape;
+    if (stride === 2 && this._balances === null && shape.inner <= 4) {
+      // the per-frame path: one kernel per kind
+      const kernel = shape.code === PIECEWISE ? piecewise : shape.code === SINE ? sine : spline;
+      for (let i = 0; i < n; i += CHUNK) {
+        const to = Math.min(n, i + CHUNK);
+        kernel(out, i, to, args, this._start, this._period, this._inv, lo, span, this._anchor, shape.table);
+      }
+    } else {
+      const balances = stride === 1 ? null : this._balances;
+      for (let i = 0; i < n; i += CHUNK) {
+        evaluate(
+          out,
+          stride,
+          i,
+          Math.min(n, i + CHUNK),
+          args,
+          this._start,
+          this._period,
+          this._inv,
+          lo,
+          span,
+          this._anchor,
+          this._seg,
+          shape,
+          balances,
+        );
+      }
+    }
   }
 }
 
 /** Fields of an interval's row in {@link Shape.table}. */
 const TAU = 0; // τ_k, where the interval starts
 const NEXT = 1; // τ_k+1, where it ends
-const INV_H = 2; // 1 / (τ_k+1 − τ_k)
-const Y0 = 3; // s_k
-const DY = 4; // s_k+1 − s_k
-const C1 = 5; // spline: the Hermite cubic of the interval as s_k + c1·a + c2·a² + c3·a³
-const C2 = 6;
-const C3 = 7;
+const Y0 = 2; // the shape with u = τ − τ_k: linear Y0 + E1·u; spline Y0 + E1·u + E2·u² + E3·u³;
+const E1 = 3; // sine Y0 + E1·sin(E2·u − π/2) (Y0 = s_k + Δ/2, E1 = Δ/2, E2 = π/h; Δ = s_k+1 − s_k)
+const E2 = 4;
+const E3 = 5;
 const ROW = 8;
 /** Up to this many inner knots the interval is found by counting comparisons, beyond from a cached index. */
 const FEW_KNOTS = 8;
@@ -969,28 +1012,36 @@ function compile(cycle: Layer["cycle"]): Shape {
   const shape = cycle.shape;
   const slopes = cycle.slopes;
   const intervals = taus.length - 1;
+  const code = cycle.kind === "spline" ? SPLINE : cycle.kind === "sine" ? SINE : PIECEWISE;
   const table = new Float64Array(ROW * intervals);
   for (let k = 0; k < intervals; k++) {
     const row = ROW * k;
     const h = taus[k + 1] - taus[k];
+    const inv = 1.0 / h;
+    const y0 = shape[k];
+    const y1 = shape[k + 1];
     table[row + TAU] = taus[k];
     table[row + NEXT] = taus[k + 1];
-    table[row + INV_H] = 1.0 / h;
-    table[row + Y0] = shape[k];
-    table[row + DY] = shape[k + 1] - shape[k];
-    if (slopes.length) {
-      // PCHIP: the Hermite basis of MODEL §2 gathered by powers of a
-      const y0 = shape[k];
-      const y1 = shape[k + 1];
+    if (code === SPLINE) {
+      // PCHIP: the Hermite basis of MODEL §2 gathered by powers of a = u/h, then of u
       const hd0 = h * slopes[k];
       const hd1 = h * slopes[k + 1];
-      table[row + C1] = hd0;
-      table[row + C2] = -3.0 * y0 - 2.0 * hd0 + 3.0 * y1 - hd1;
-      table[row + C3] = 2.0 * y0 + hd0 - 2.0 * y1 + hd1;
+      table[row + Y0] = y0;
+      table[row + E1] = hd0 * inv;
+      table[row + E2] = (-3.0 * y0 - 2.0 * hd0 + 3.0 * y1 - hd1) * inv * inv;
+      table[row + E3] = (2.0 * y0 + hd0 - 2.0 * y1 + hd1) * inv * inv * inv;
+    } else if (code === SINE) {
+      // y0 + Δ(1 − cos πa)/2 = y0 + Δ/2 + (Δ/2)·sin(π(a − ½))
+      table[row + Y0] = y0 + 0.5 * (y1 - y0);
+      table[row + E1] = 0.5 * (y1 - y0);
+      table[row + E2] = Math.PI * inv;
+    } else {
+      table[row + Y0] = y0;
+      table[row + E1] = (y1 - y0) * inv;
     }
   }
   return Object.freeze({
-    code: cycle.kind === "spline" ? SPLINE : cycle.kind === "sine" ? SINE : PIECEWISE,
+    code,
     table,
     inner: taus.length - 2,
     last: intervals - 1,
@@ -1000,109 +1051,289 @@ function compile(cycle: Layer["cycle"]): Shape {
   });
 }
 
+/** Fields of a batch's `_args`: the numbers its kernels read before their loops. */
+const A_TIME = 0;
+const A_CHEST = 1; // the weights' factors (1 for the volume)
+const A_BELLY = 2;
+const A_PEAK = 3;
+const A_PAUSE = 4; // the post-inspiratory pause (s)
+const A_HALF_INV_ANCHOR = 5; // 1 / (2τa)
+const A_KNOT = 6; // the first four inner knots (2 past the last one: never reached)
+const ARGS = 10;
 /**
- * The kernel: `Run.volume` of breathers 0…n−1 at time t into `out[i]` (stride 1), or times
- * `chest` and `belly` into `out[2i]`, `out[2i + 1]` (stride 2; per breather from `balances`
- * when given).
+ * The kernels take the breathers this many at a time: V8 then optimises them as functions
+ * called often (a long loop in a function called a few times is optimised "on stack
+ * replacement" first, and if the function deoptimises once, it may stay on that slower code).
+ */
+const CHUNK = 1024;
+
+function argsOf(shape: Shape): Float64Array {
+  const args = new Float64Array(ARGS);
+  args[A_PEAK] = shape.peak;
+  args[A_PAUSE] = shape.pauseIn;
+  args[A_HALF_INV_ANCHOR] = 0.5 * shape.invAnchorTau;
+  for (let j = 0; j < 4; j++) args[A_KNOT + j] = j < shape.inner ? shape.table[ROW * (j + 1) + TAU] : 2.0;
+  return args;
+}
+
+/*
+ * The kernels: `Run.volume` of breathers 0…n−1 at `args[A_TIME]`, times `args[A_CHEST]` and
+ * `args[A_BELLY]` into `out[2i]`, `out[2i + 1]`. {@link piecewise}, {@link sine} and
+ * {@link spline} are the per-frame path (weights, one balance for all, up to four inner knots),
+ * one function per kind, so that each loop does only its kind's work; {@link evaluate} does the
+ * rest (the volume, per-breather balances, more knots).
  *
- * Written for V8's optimiser (each point measured with bench/bench_js.mjs): typed arrays only
- * (the cycle's in one table), no calls but `Math.abs` and the inlined {@link cosPi}, one
- * division (x / T; the others are products by reciprocals), and no branch whose outcome varies
- * from breather to breather (the phases are random, so it would be mispredicted half the time):
- * the interval is a count of comparisons turned into numbers (four at most up to four inner
- * knots, a loop up to eight; beyond, a walk from the interval found last), and the anchor's
- * max(0, w) is (w + |w|)/2, which is exact. The branches left test loop-invariant values (kind, pause,
- * irregularity, layout) or nearly constant ones (the clamps, the cached interval).
+ * Written for V8's optimiser (each point measured with bench/bench_js.mjs): typed arrays only,
+ * no calls but `Math.abs` and the inlined {@link sinHalf}, no division (products by the
+ * reciprocals of the period, per breather, and of the knot intervals, in the table's
+ * coefficients), numbers read from a Float64Array before the loop (passed as arguments, V8
+ * would check and unbox them again for every breather), and no branch whose outcome varies from
+ * breather to breather (the phases are random, so it would be mispredicted half the time): the
+ * interval is a count of comparisons turned into numbers (four at most up to four inner knots,
+ * a loop up to eight; beyond, a walk from the interval found last), and the anchor's max(0, w)
+ * is w' + |w'| with w' = w/2, exactly. The branches left test loop-invariant values (pause,
+ * knots, layout) or nearly constant ones (the clamps, the cached interval).
+ */
+
+/** The kernel of linear and keyframe cycles (the per-frame path). */
+function piecewise(
+  out: Floats,
+  from: number,
+  to: number,
+  args: Float64Array,
+  start: Float64Array,
+  period: Float64Array,
+  inv: Float64Array,
+  lo: Float64Array,
+  span: Float64Array,
+  anchor: Float64Array,
+  table: Float64Array,
+): void {
+  const now = args[A_TIME];
+  const ch = args[A_CHEST];
+  const be = args[A_BELLY];
+  const peak = args[A_PEAK];
+  const pause = args[A_PAUSE];
+  const halfInvAnchorTau = args[A_HALF_INV_ANCHOR];
+  const knot = args[A_KNOT];
+  const knot2 = args[A_KNOT + 1];
+  const knot3 = args[A_KNOT + 2];
+  const knot4 = args[A_KNOT + 3];
+  const one = knot2 > 1.0; // one inner knot
+  if (
+    start.length < to ||
+    period.length < to ||
+    inv.length < to ||
+    lo.length < to ||
+    span.length < to ||
+    anchor.length < to ||
+    out.length < 2 * to
+  )
+    throw new RangeError("short arrays"); // (never; the loop runs faster after it, as measured)
+  for (let i = from; i < to; i++) {
+    // τ: inspiration and expiration are one straight map; the post-inspiratory pause does not advance it
+    let x = now - start[i];
+    if (pause !== 0.0) {
+      let paused = x - period[i] * peak;
+      paused = paused < 0.0 ? 0.0 : paused > pause ? pause : paused;
+      x -= paused;
+    }
+    let tau = x * inv[i];
+    tau = tau < 0.0 ? 0.0 : tau > 1.0 ? 1.0 : tau;
+    // the interval k = #{inner knots ≤ τ}: bisect_right − 1, clamped
+    const k = one ? +(tau >= knot) : +(tau >= knot) + +(tau >= knot2) + +(tau >= knot3) + +(tau >= knot4);
+    const row = ROW * k;
+    const s = table[row + E1] * (tau - table[row]) + table[row + Y0];
+    // the depth and amplitude, the anchor decaying over the inspiration: anchor · max(0, 1 − τ/τa)
+    const w = 0.5 - tau * halfInvAnchorTau;
+    let v = span[i] * s + lo[i] + anchor[i] * (w + Math.abs(w));
+    v = v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v;
+    out[2 * i] = v * ch;
+    out[2 * i + 1] = v * be;
+  }
+}
+
+/** The kernel of sine cycles (the per-frame path): {@link piecewise} with the sine's shape. */
+function sine(
+  out: Floats,
+  from: number,
+  to: number,
+  args: Float64Array,
+  start: Float64Array,
+  period: Float64Array,
+  inv: Float64Array,
+  lo: Float64Array,
+  span: Float64Array,
+  anchor: Float64Array,
+  table: Float64Array,
+): void {
+  const now = args[A_TIME];
+  const ch = args[A_CHEST];
+  const be = args[A_BELLY];
+  const peak = args[A_PEAK];
+  const pause = args[A_PAUSE];
+  const halfInvAnchorTau = args[A_HALF_INV_ANCHOR];
+  const knot = args[A_KNOT];
+  const knot2 = args[A_KNOT + 1];
+  const knot3 = args[A_KNOT + 2];
+  const knot4 = args[A_KNOT + 3];
+  const one = knot2 > 1.0;
+  if (
+    start.length < to ||
+    period.length < to ||
+    inv.length < to ||
+    lo.length < to ||
+    span.length < to ||
+    anchor.length < to ||
+    out.length < 2 * to
+  )
+    throw new RangeError("short arrays");
+  for (let i = from; i < to; i++) {
+    let x = now - start[i];
+    if (pause !== 0.0) {
+      let paused = x - period[i] * peak;
+      paused = paused < 0.0 ? 0.0 : paused > pause ? pause : paused;
+      x -= paused;
+    }
+    let tau = x * inv[i];
+    tau = tau < 0.0 ? 0.0 : tau > 1.0 ? 1.0 : tau;
+    const k = one ? +(tau >= knot) : +(tau >= knot) + +(tau >= knot2) + +(tau >= knot3) + +(tau >= knot4);
+    const row = ROW * k;
+    const s = table[row + E1] * sinHalf((tau - table[row]) * table[row + E2] - HALF_PI) + table[row + Y0];
+    const w = 0.5 - tau * halfInvAnchorTau;
+    let v = span[i] * s + lo[i] + anchor[i] * (w + Math.abs(w));
+    v = v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v;
+    out[2 * i] = v * ch;
+    out[2 * i + 1] = v * be;
+  }
+}
+
+/** The kernel of spline cycles (the per-frame path): {@link piecewise} with the Hermite cubic. */
+function spline(
+  out: Floats,
+  from: number,
+  to: number,
+  args: Float64Array,
+  start: Float64Array,
+  period: Float64Array,
+  inv: Float64Array,
+  lo: Float64Array,
+  span: Float64Array,
+  anchor: Float64Array,
+  table: Float64Array,
+): void {
+  const now = args[A_TIME];
+  const ch = args[A_CHEST];
+  const be = args[A_BELLY];
+  const peak = args[A_PEAK];
+  const pause = args[A_PAUSE];
+  const halfInvAnchorTau = args[A_HALF_INV_ANCHOR];
+  const knot = args[A_KNOT];
+  const knot2 = args[A_KNOT + 1];
+  const knot3 = args[A_KNOT + 2];
+  const knot4 = args[A_KNOT + 3];
+  const one = knot2 > 1.0;
+  if (
+    start.length < to ||
+    period.length < to ||
+    inv.length < to ||
+    lo.length < to ||
+    span.length < to ||
+    anchor.length < to ||
+    out.length < 2 * to
+  )
+    throw new RangeError("short arrays");
+  for (let i = from; i < to; i++) {
+    let x = now - start[i];
+    if (pause !== 0.0) {
+      let paused = x - period[i] * peak;
+      paused = paused < 0.0 ? 0.0 : paused > pause ? pause : paused;
+      x -= paused;
+    }
+    let tau = x * inv[i];
+    tau = tau < 0.0 ? 0.0 : tau > 1.0 ? 1.0 : tau;
+    const k = one ? +(tau >= knot) : +(tau >= knot) + +(tau >= knot2) + +(tau >= knot3) + +(tau >= knot4);
+    const row = ROW * k;
+    const u = tau - table[row];
+    const s = ((table[row + E3] * u + table[row + E2]) * u + table[row + E1]) * u + table[row + Y0];
+    const w = 0.5 - tau * halfInvAnchorTau;
+    let v = span[i] * s + lo[i] + anchor[i] * (w + Math.abs(w));
+    v = v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v;
+    out[2 * i] = v * ch;
+    out[2 * i + 1] = v * be;
+  }
+}
+
+/**
+ * The kernel of every other case: the volume into `out[i]` (stride 1), or weights with
+ * per-breather balances (stride 2; `balances` given), or cycles of more than four inner knots.
  */
 function evaluate(
   out: Floats,
   stride: 1 | 2,
-  t: number,
-  n: number,
+  from: number,
+  to: number,
+  args: Float64Array,
   start: Float64Array,
   period: Float64Array,
+  inv: Float64Array,
   lo: Float64Array,
-  hi: Float64Array,
+  span: Float64Array,
   anchor: Float64Array,
-  amp: Float64Array | null,
   seg: Int32Array | null,
   shape: Shape,
   balances: Float64Array | null,
-  chest: number,
-  belly: number,
 ): void {
-  const { code, table, inner, last, peak, invAnchorTau } = shape;
-  const p1 = shape.pauseIn;
-  const knot = inner >= 1 ? table[ROW] : 2.0; // the first inner knots
-  const knot2 = inner >= 2 ? table[2 * ROW] : 2.0;
-  const knot3 = inner >= 3 ? table[3 * ROW] : 2.0;
-  const knot4 = inner >= 4 ? table[4 * ROW] : 2.0;
-  // numbers used from here on are unboxed once, before the loop (V8 would otherwise redo it
-  // for every breather: module constants are context slots, parameters are tagged)
-  const row1 = ROW;
-  const next = NEXT;
-  const invH = INV_H;
-  const y0 = Y0;
-  const dy = DY;
-  const c1 = C1;
-  const c2 = C2;
-  const c3 = C3;
-  const now = +t;
-  const pause = +p1;
-  const ch = +chest;
-  const be = +belly;
-  if (now !== now || pause !== pause || ch !== ch || be !== be) return; // (never: NaN)
-  // (never true; the loop runs about 5% faster after it, as measured)
+  const { code, table, inner, last } = shape;
+  const now = args[A_TIME];
+  const ch = args[A_CHEST];
+  const be = args[A_BELLY];
+  const peak = args[A_PEAK];
+  const pause = args[A_PAUSE];
+  const halfInvAnchorTau = args[A_HALF_INV_ANCHOR];
+  const knot = args[A_KNOT];
+  const knot2 = args[A_KNOT + 1];
+  const knot3 = args[A_KNOT + 2];
+  const knot4 = args[A_KNOT + 3];
   if (
-    start.length < n ||
-    period.length < n ||
-    lo.length < n ||
-    hi.length < n ||
-    anchor.length < n ||
-    (amp !== null && amp.length < n) ||
-    out.length < stride * n
+    start.length < to ||
+    period.length < to ||
+    inv.length < to ||
+    lo.length < to ||
+    span.length < to ||
+    anchor.length < to ||
+    out.length < stride * to
   )
     throw new RangeError("short arrays");
-  for (let i = 0; i < n; i++) {
-    // τ: inspiration and expiration are one straight map; the post-inspiratory pause does not advance it
-    const T = period[i];
+  for (let i = from; i < to; i++) {
     let x = now - start[i];
     if (pause !== 0.0) {
-      let paused = x - T * peak;
+      let paused = x - period[i] * peak;
       paused = paused < 0.0 ? 0.0 : paused > pause ? pause : paused;
       x -= paused;
     }
-    let tau = x / T;
+    let tau = x * inv[i];
     tau = tau < 0.0 ? 0.0 : tau > 1.0 ? 1.0 : tau;
-    // the interval k = #{inner knots ≤ τ}: bisect_right − 1, clamped
     let k = 0;
-    if (inner === 1) {
-      k = +(tau >= knot);
-    } else if (inner <= 4) {
-      // four comparisons, the knots past the last inner one at 2 (never reached)
+    if (inner <= 4) {
       k = +(tau >= knot) + +(tau >= knot2) + +(tau >= knot3) + +(tau >= knot4);
     } else if (seg === null) {
-      for (let j = 1; j <= inner; j++) k += +(tau >= table[row1 * j]);
+      for (let j = 1; j <= inner; j++) k += +(tau >= table[ROW * j]);
     } else {
       // from the one found last time (τ moves forward within a run; a new run starts at 0)
       k = seg[i];
-      while (k < last && tau >= table[row1 * k + next]) k++;
-      while (k > 0 && tau < table[row1 * k]) k--;
+      while (k < last && tau >= table[ROW * k + NEXT]) k++;
+      while (k > 0 && tau < table[ROW * k]) k--;
       seg[i] = k;
     }
-    const row = row1 * k;
-    const a = (tau - table[row]) * table[row + invH];
+    const row = ROW * k;
+    const u = tau - table[row];
     let s: number;
-    if (code === PIECEWISE) s = table[row + dy] * a + table[row + y0];
-    else if (code === SINE) s = table[row + dy] * (0.5 - 0.5 * cosPi(a)) + table[row + y0];
-    else s = ((table[row + c3] * a + table[row + c2]) * a + table[row + c1]) * a + table[row + y0];
-    // the depth, the amplitude, the anchor decaying over the inspiration: anchor · max(0, 1 − τ/τa)
-    const l = lo[i];
-    let span = hi[i] - l;
-    if (amp !== null) span *= amp[i];
-    let v = span * s + l;
-    const w = 1.0 - tau * invAnchorTau;
-    v += anchor[i] * ((w + Math.abs(w)) * 0.5);
+    if (code === PIECEWISE) s = table[row + E1] * u + table[row + Y0];
+    else if (code === SINE) s = table[row + E1] * sinHalf(u * table[row + E2] - HALF_PI) + table[row + Y0];
+    else s = ((table[row + E3] * u + table[row + E2]) * u + table[row + E1]) * u + table[row + Y0];
+    const w = 0.5 - tau * halfInvAnchorTau;
+    let v = span[i] * s + lo[i] + anchor[i] * (w + Math.abs(w));
     v = v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v;
     if (stride === 1) {
       out[i] = v;
