@@ -161,7 +161,26 @@ class HeldWrites:
 
             self.conn = psycopg.connect(self.db_url)
             self.conn.execute("SELECT id FROM participants WHERE id = %s FOR UPDATE", (self.participant,))
+            self.pid = self.conn.execute("SELECT pg_backend_pid()").fetchone()[0]
         return self
+
+    def waiting(self) -> int:
+        """How many writes wait behind the hold."""
+        if self.db.dialect == "sqlite":
+            return self.db._queue.qsize()
+        import psycopg
+
+        with psycopg.connect(self.db_url, autocommit=True) as conn:
+            return conn.execute(
+                "SELECT count(*) FROM pg_stat_activity WHERE %s = ANY(pg_blocking_pids(pid))", (self.pid,)
+            ).fetchone()[0]
+
+    def wait_for_waiter(self, timeout: float = 10) -> None:
+        """Return once a write waits behind the hold."""
+        deadline = time.monotonic() + timeout
+        while not self.waiting():
+            assert time.monotonic() < deadline, "no write came to wait behind the hold"
+            time.sleep(0.01)
 
     def __exit__(self, *exc) -> None:
         if self.db.dialect == "sqlite":

@@ -653,6 +653,7 @@ def test_the_store_refuses_what_the_checks_let_through(db):
         "rating",
         "response_time_ms",
         "rated_at",
+        "play_to_rating_ms",
     )
 
 
@@ -859,3 +860,68 @@ def test_a_rating_does_not_name_its_condition(client, db, ready):
     body = {**rating_body(trial, play_id), "condition": "control"}
     refused(client.post("/api/session/ratings", headers=bearer(code), json=body), 400, "unknown_field")
     assert snapshot(db) == before
+
+
+# ----- timing (issue 12, point 7) ----------------------------------------------------------------
+def test_the_watch_time_counts_from_the_grant_not_from_the_request(client, db, db_url):
+    """A play request that waited (a busy writer, a held lock) is granted when its transaction
+    runs: a rating sent the moment the grant arrives is too early, however long the wait."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from survey_helpers import HeldWrites
+
+    code, session = start(client)
+    trial = session["trials"][0]
+    with ThreadPoolExecutor(1) as pool, HeldWrites(db, session["participant"], db_url) as held:
+        asked = pool.submit(play, client, code, 1)
+        held.wait_for_waiter()
+        client.clock.advance(10_000)  # the request waits 10 s, longer than the video
+    granted = asked.result(30)
+    before = snapshot(db)
+    r = client.post("/api/session/ratings", headers=bearer(code), json=rating_body(trial, granted["play_id"]))
+    refused(r, 409, "too_early", "has not finished")
+    assert snapshot(db) == before
+    watch(client, granted)
+    assert (
+        client.post(
+            "/api/session/ratings", headers=bearer(code), json=rating_body(trial, granted["play_id"])
+        ).status_code
+        == 201
+    )
+
+
+def test_the_server_keeps_its_own_play_to_rating_time(client, db):
+    """Beside the page's response_time_ms (from the video's end to the click), the server's
+    play_to_rating_ms: from the play's grant to the rating's arrival, on the server's clock."""
+    code, session = start(client)
+    waited = []
+    for trial, extra in zip(session["trials"][:3], (0, 1234, 60_000), strict=True):
+        granted = play(client, code, trial["position"])
+        watch(client, granted)
+        client.clock.advance(extra)
+        waited.append(granted["min_watch_ms"] + extra)
+        r = client.post(
+            "/api/session/ratings", headers=bearer(code), json=rating_body(trial, granted["play_id"], rt=999)
+        )
+        assert r.status_code == 201
+    rows = client.get("/api/admin/ratings.json", headers=ADMIN).json()
+    assert [r["response_time_ms"] for r in rows] == [999, 999, 999]
+    for row, least in zip(rows, waited, strict=True):
+        # the fake clock adds what the test skipped to real time, which goes on a few ms
+        assert least <= row["play_to_rating_ms"] < least + 5000, (row, least)
+    csv_head = client.get("/api/admin/ratings.csv", headers=ADMIN).text.splitlines()[0]
+    assert csv_head.split(",") == list(store.RATING_COLUMNS) and csv_head.endswith(",play_to_rating_ms")
+
+
+def test_the_docs_define_response_time_ms_alike():
+    """docs/survey.md and docs/study-data.md say the same of response_time_ms and play_to_rating_ms."""
+    from survey_helpers import REPO
+
+    survey = (REPO / "docs" / "survey.md").read_text(encoding="utf-8")
+    data = (REPO / "docs" / "study-data.md").read_text(encoding="utf-8")
+    for column, words in (
+        ("response_time_ms", "from the end of the video (when the rating buttons open) to the click"),
+        ("play_to_rating_ms", "from the grant of the video's play to the rating's arrival"),
+    ):
+        assert words in survey and words in data, column
+    assert "from the video's start to the rating" not in data

@@ -248,7 +248,9 @@ def test_a_person_takes_the_whole_survey(backend, db_url, stimuli, dist, browser
         with admin.expect_download() as download:
             admin.get_by_role("button", name="ratings.csv").click()
         csv_lines = Path(download.value.path()).read_text().splitlines()
-        assert csv_lines[0] == "participant,state,condition,position,rating,response_time_ms,rated_at"
+        assert csv_lines[0] == (
+            "participant,state,condition,position,rating,response_time_ms,rated_at,play_to_rating_ms"
+        )
         assert len(csv_lines) == 29
 
         rows = httpx.get(server.url + "/api/admin/ratings.json", headers=ADMIN).json()
@@ -264,6 +266,8 @@ def test_a_person_takes_the_whole_survey(backend, db_url, stimuli, dist, browser
         assert clicked[row["position"]] == (row["state"], row["rating"])
         assert row["rating"] == rating_for(row["position"])
         assert 0 <= row["response_time_ms"] < 60_000
+        # the server's own time covers the video (0.5 s, less the 250 ms slack) and the click
+        assert row["play_to_rating_ms"] >= 250 + row["response_time_ms"] - 100
     assert [clicked[p][0] for p in range(1, 29, 2)] == [clicked[p][0] for p in range(2, 29, 2)]
     (person,) = people
     assert person["completion_code"] == completion and person["ratings"] == 28

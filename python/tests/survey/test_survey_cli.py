@@ -170,12 +170,20 @@ def test_export_matches_the_admin_view(client, db_url, capsys, tmp_path):
     assert json.loads(out.read_text()) == client.get("/api/admin/participants.json", headers=ADMIN).json()
     csv_lines = client.get("/api/admin/ratings.csv", headers=ADMIN).text.splitlines()
     assert (
-        csv_lines[0] == "participant,state,condition,position,rating,response_time_ms,rated_at"
+        csv_lines[0]
+        == "participant,state,condition,position,rating,response_time_ms,rated_at,play_to_rating_ms"
         and len(csv_lines) == 5
     )
     assert re.fullmatch(
-        r"P\w{10},[a-z]+,(control|expressive),1,3,1200,\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z", csv_lines[1]
+        r"P\w{10},[a-z]+,(control|expressive),1,3,1200,\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z,\d+",
+        csv_lines[1],
     )
+    # the analysis reads the export as it is (the extra column is allowed)
+    from respira.study.data import load
+
+    exported = tmp_path / "ratings.csv"
+    assert main(["export", "--db", db_url, "-o", str(exported)]) == 0
+    assert len(load(exported).ratings) == 4
 
 
 def test_placeholders(tmp_path, capsys):

@@ -48,7 +48,7 @@ class Rating:
     condition: str  # "control" or "expressive"
     position: int  # order of presentation within the participant's session, 1-based
     rating: int  # 1 ("not experiencing the affective state at all") … 10 ("perfectly")
-    response_time_ms: int  # from the video's start to the rating, milliseconds, ≥ 0
+    response_time_ms: int  # from the video's end (the rating buttons open) to the click, ms, ≥ 0
     rated_at: dt.datetime  # when the rating was saved, UTC
     line: int  # line in the file it was read from (0: not read from a file)
 

@@ -80,6 +80,7 @@ SCHEMA = (
         response_time_ms INTEGER NOT NULL CHECK (response_time_ms >= 0),
         rated_ms BIGINT NOT NULL,
         request_id TEXT NOT NULL UNIQUE,
+        play_to_rating_ms BIGINT CHECK (play_to_rating_ms >= 0),
         PRIMARY KEY (participant, state, condition),
         UNIQUE (participant, position),
         FOREIGN KEY (participant, position) REFERENCES trials (participant, position))""",
@@ -99,9 +100,11 @@ SCHEMA = (
 def _migrate_1(tx: Tx) -> None:
     """Schema 1 → 2: the ledger keeps each request's answer and fingerprint, and the hash of its
     id instead of the id (rows of version 1 have neither answer nor fingerprint: sent again,
-    they are refused as replays, as version 1 did)."""
+    they are refused as replays, as version 1 did); ratings keep the server's play-to-rating
+    time (empty for those of version 1)."""
     from .codes import request_key
 
+    tx.execute("ALTER TABLE ratings ADD COLUMN play_to_rating_ms BIGINT CHECK (play_to_rating_ms >= 0)")
     tx.execute("ALTER TABLE requests ADD COLUMN fingerprint TEXT")
     tx.execute("ALTER TABLE requests ADD COLUMN answer TEXT")
     for (request_id,) in tx.all("SELECT request_id FROM requests"):

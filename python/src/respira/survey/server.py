@@ -301,7 +301,7 @@ class Survey:
         )
         session = await self.write(
             store.create_participant,
-            now_ms(),
+            now_ms,
             claim,
             code_hash,
             demographics,
@@ -323,7 +323,7 @@ class Survey:
             request_id = _request_id(body)
             _only(body, "request_id")
             claim = store.Claim.of(request_id, kind, code_hash, {})
-            session = await self.write(store.note_visit, now_ms(), claim, code_hash, kind)
+            session = await self.write(store.note_visit, now_ms, claim, code_hash, kind)
             return SafeJSONResponse(self.decorate(session))
 
         return endpoint
@@ -335,7 +335,7 @@ class Survey:
         position = _int(body, "position", 1, N_TRIALS, f"a trial position from 1 to {N_TRIALS}")
         _only(body, "request_id", "position")
         claim = store.Claim.of(request_id, "play", code_hash, {"position": position})
-        granted = await self.write(store.grant_play, now_ms(), claim, code_hash, position)
+        granted = await self.write(store.grant_play, now_ms, claim, code_hash, position)
         stim = self.stimuli[granted["state"], granted["condition"]]  # the condition stays here
         answer = {
             "position": granted["position"],
@@ -347,6 +347,7 @@ class Survey:
         return SafeJSONResponse(answer, status_code=201)
 
     async def rate(self, request: Request) -> Response:
+        arrived = now_ms()  # the rating's time, for "has the video had time to play"
         code_hash = self.code_hash(request)
         body = await _json(request)
         request_id = _request_id(body)
@@ -368,7 +369,8 @@ class Survey:
         claim = store.Claim.of(request_id, "rating", code_hash, asked)
         stored = await self.write(
             store.record_rating,
-            now_ms(),
+            arrived,
+            now_ms,
             claim,
             code_hash,
             position,
@@ -386,7 +388,7 @@ class Survey:
         request_id = _request_id(body)
         _only(body, "request_id")
         claim = store.Claim.of(request_id, "complete", code_hash, {})
-        done = await self.write(store.complete, now_ms(), claim, code_hash)
+        done = await self.write(store.complete, now_ms, claim, code_hash)
         if self.config.completion_url:
             done["completion_url"] = self.config.completion_url
         return SafeJSONResponse(done)

@@ -14,7 +14,11 @@ Rules the operations enforce (the participant is the one whose resume code came 
 * ratings only for the participant's own 28 assigned trials, in their order: a play is granted
   only for the first trial not rated yet, and a rating needs the id of that trial's latest play;
 * a rating only once the video has had time to play: ``min_watch_ms`` (its length less
-  ``PLAY_SLACK_MS``) must have passed on the server's clock since the play was granted;
+  ``PLAY_SLACK_MS``) must have passed on the server's clock between the play's grant and the
+  rating's arrival. The grant's time is taken when its transaction runs, after the
+  participant's row is locked and just before the commit — never when the request arrived,
+  which may be long before under load; so no client can hold a play id for longer than
+  the server counts;
 * one rating per (participant, state, condition), never changed afterwards.
 """
 
@@ -22,6 +26,7 @@ from __future__ import annotations
 
 import json
 import secrets
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
@@ -31,7 +36,16 @@ from . import codes
 from .config import CONDITIONS, N_TRIALS
 from .db import Tx
 
-RATING_COLUMNS = ("participant", "state", "condition", "position", "rating", "response_time_ms", "rated_at")
+RATING_COLUMNS = (
+    "participant",
+    "state",
+    "condition",
+    "position",
+    "rating",
+    "response_time_ms",
+    "rated_at",
+    "play_to_rating_ms",
+)
 PARTICIPANT_COLUMNS = (
     "participant",
     "started_at",
@@ -169,9 +183,12 @@ def _participant(tx: Tx, code_hash: str, lock: bool) -> Participant:
 
 
 # ----- the participant's path -----------------------------------------------------------------
+Clock = Callable[[], int]  # milliseconds since the epoch; read by an operation when it runs
+
+
 def create_participant(
     tx: Tx,
-    now: int,
+    clock: Clock,
     claim: Claim,
     code_hash: str,
     demographics: dict[str, str],
@@ -182,6 +199,7 @@ def create_participant(
     pseudonym = codes.new_pseudonym()
     while tx.one("SELECT 1 FROM participants WHERE id = ?", (pseudonym,)):  # 2^-50: for form's sake
         pseudonym = codes.new_pseudonym()
+    now = clock()
     _claim(tx, claim, pseudonym, "start", now)
     platform = platform or {}
     tx.execute(
@@ -240,11 +258,11 @@ def _session(tx: Tx, p: Participant) -> dict[str, Any]:
     }
 
 
-def note_visit(tx: Tx, now: int, claim: Claim, code_hash: str, kind: str) -> dict[str, Any]:
+def note_visit(tx: Tx, clock: Clock, claim: Claim, code_hash: str, kind: str) -> dict[str, Any]:
     """``kind`` ``save`` (the participant chose to stop and come back) or ``resume`` (they came
     back with their code); counted for the progress view. Returns the session."""
     p = _participant(tx, code_hash, lock=True)
-    _claim(tx, claim, p.id, kind, now)
+    _claim(tx, claim, p.id, kind, clock())
     column = {"save": "saves", "resume": "resumes"}[kind]
     tx.execute(f"UPDATE participants SET {column} = {column} + 1 WHERE id = ?", (p.id,))
     return _answer(tx, claim, _session(tx, p))
@@ -260,10 +278,12 @@ def _next_position(tx: Tx, participant: str) -> int | None:
     return row[0] if row else None
 
 
-def grant_play(tx: Tx, now: int, claim: Claim, code_hash: str, position: int) -> dict[str, Any]:
+def grant_play(tx: Tx, clock: Clock, claim: Claim, code_hash: str, position: int) -> dict[str, Any]:
     """Start (or restart) the video of trial ``position``, which must be the next one to rate.
-    The result names the trial's condition (to find its video): the server does not pass it on."""
+    The result names the trial's condition (to find its video): the server does not pass it on.
+    The grant's time is read now, with the participant's row locked, just before the commit."""
     p = _participant(tx, code_hash, lock=True)
+    now = clock()
     _claim(tx, claim, p.id, "play", now)
     nxt = _next_position(tx, p.id)
     if nxt is None:
@@ -298,7 +318,8 @@ def grant_play(tx: Tx, now: int, claim: Claim, code_hash: str, position: int) ->
 
 def record_rating(
     tx: Tx,
-    now: int,
+    arrived: int,
+    clock: Clock,
     claim: Claim,
     code_hash: str,
     position: int,
@@ -310,8 +331,10 @@ def record_rating(
 ) -> dict[str, Any]:
     """Store one rating of the participant's trial ``position`` (which shows ``state``; its
     condition is the trial's, never named by the participant), given after its play
-    ``play_id`` had time to finish."""
+    ``play_id`` had time to finish: at least ``min_watch_ms`` between the play's grant and
+    ``arrived``, when the rating reached the server."""
     p = _participant(tx, code_hash, lock=True)
+    now = clock()
     _claim(tx, claim, p.id, "rating", now)
     row = tx.one(
         "SELECT state, condition, play_id, play_ms FROM trials WHERE participant = ? AND position = ?",
@@ -338,17 +361,18 @@ def record_rating(
             f"play {play_id} is not the latest play of trial {position} (it was played again since)",
         )
     needed = min_watch_ms[state, condition]
-    if now - t_play_ms < needed:
+    watched = arrived - t_play_ms
+    if watched < needed:
         raise Refusal(
             409,
             "too_early",
-            f"the video of trial {position} has not finished: {now - t_play_ms} ms "
+            f"the video of trial {position} has not finished: {max(watched, 0)} ms "
             f"since it started, it plays for at least {needed} ms",
         )
     inserted = tx.execute(
         "INSERT INTO ratings (participant, state, condition, position, rating, response_time_ms, rated_ms, "
-        "request_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT DO NOTHING",
-        (p.id, state, condition, position, rating, response_time_ms, now, claim.key),
+        "request_id, play_to_rating_ms) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT DO NOTHING",
+        (p.id, state, condition, position, rating, response_time_ms, now, claim.key, watched),
     )
     if inserted != 1:
         raise Refusal(409, "already_rated", f"trial {position} ({state}) is already rated")
@@ -369,9 +393,10 @@ def record_rating(
     )
 
 
-def complete(tx: Tx, now: int, claim: Claim, code_hash: str) -> dict[str, Any]:
+def complete(tx: Tx, clock: Clock, claim: Claim, code_hash: str) -> dict[str, Any]:
     """Close the session once all 28 videos are rated; the completion code (the same each time)."""
     p = _participant(tx, code_hash, lock=True)
+    now = clock()
     _claim(tx, claim, p.id, "complete", now)
     rated = tx.one("SELECT COUNT(*) FROM ratings WHERE participant = ?", (p.id,))[0]
     if rated < N_TRIALS:
@@ -432,10 +457,10 @@ def rating_rows(tx: Tx) -> list[dict[str, Any]]:
     """Every rating in long format (``RATING_COLUMNS``), by participant then position."""
     rows = tx.all(
         "SELECT r.participant, r.state, r.condition, r.position, r.rating, r.response_time_ms, "
-        "r.rated_ms FROM ratings r JOIN participants p ON p.id = r.participant "
+        "r.rated_ms, r.play_to_rating_ms FROM ratings r JOIN participants p ON p.id = r.participant "
         "ORDER BY p.started_ms, r.participant, r.position"
     )
-    return [dict(zip(RATING_COLUMNS, (*row[:6], iso(row[6])), strict=True)) for row in rows]
+    return [dict(zip(RATING_COLUMNS, (*row[:6], iso(row[6]), row[7]), strict=True)) for row in rows]
 
 
 def participant_rows(tx: Tx) -> list[dict[str, Any]]:
