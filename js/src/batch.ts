@@ -1315,7 +1315,9 @@ function evaluate(
     let tau = x * inv[i];
     tau = tau < 0.0 ? 0.0 : tau > 1.0 ? 1.0 : tau;
     let k = 0;
-    if (inner <= 4) {
+    if (inner === 1) {
+      k = +(tau >= knot);
+    } else if (inner <= 4) {
       k = +(tau >= knot) + +(tau >= knot2) + +(tau >= knot3) + +(tau >= knot4);
     } else if (seg === null) {
       for (let j = 1; j <= inner; j++) k += +(tau >= table[ROW * j]);
