@@ -49,10 +49,14 @@ def _grid(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
     return (x - w / 2) / (h / 2), (h / 2 - y) / (h / 2)
 
 
-def draw_figure(h: int, w: int, chest: float, belly: float, sway: float, blink: float) -> np.ndarray:
+def draw_figure(
+    h: int, w: int, chest: float, belly: float, sway: float, blink: float, shift: float = 0.0
+) -> np.ndarray:
     """One RGBA frame of a synthetic figure: a torso whose width follows the breathing weights,
-    a head and arms that sway (idle motion), on a flat background. Anti-aliased edges."""
+    a head and arms that sway (idle motion), on a flat background. Anti-aliased edges.
+    shift: the whole figure moved right by this many pixels (a body's sway)."""
     u, v = _grid(h, w)
+    u = u - shift / (h / 2)
 
     def inside(cx, cy, rx, ry):
         d = (np.hypot((u - cx) / rx, (v - cy) / ry) - 1.0) * min(rx, ry) * (h / 2)
@@ -108,6 +112,40 @@ def synthetic_video(
                 ).tobytes()
             )
     return path
+
+
+def swaying_video(
+    path: Path,
+    name: str,
+    condition: str,
+    *,
+    seconds: float,
+    sway_px: float,
+    sway_bpm: float = 12.0,
+    gain: float = 1.0,
+    size=(320, 240),
+    fps: float = 30.0,
+) -> Path:
+    """A synthetic stimulus whose whole figure sways sideways by ±``sway_px`` pixels at
+    ``sway_bpm`` cycles a minute, and whose torso breathes as the pattern says with its sides
+    moving ``gain`` × :func:`side_px_per_10` pixels per 10 % of the chest's weight."""
+    w, h = size
+    tl = curve.timeline(name, condition, seconds=seconds, fps=fps)
+    n = round(tl.seconds * fps)
+    with Encoder(path, w, h, fps) as enc:
+        for i in range(n):
+            t = i / fps
+            shift = sway_px * np.sin(2 * np.pi * sway_bpm / 60 * t + 0.4)
+            chest = gain * tl.weights["breathChest"][i]
+            belly = gain * tl.weights["breathBelly"][i]
+            enc.write(draw_figure(h, w, chest, belly, 0.0, 0.0, shift).tobytes())
+    return path
+
+
+def side_px_per_10(h: int) -> float:
+    """Pixels the torso's sides move per 10 % of the chest's weight (draw_figure: the torso's
+    half-width grows by 0.03 of half the frame's height per unit weight)."""
+    return 0.1 * 0.03 * h / 2
 
 
 @contextmanager

@@ -100,6 +100,7 @@ class Expected:
     rate: float | None
     share: float | None
     suspensions: list[tuple[float, float]]
+    weights: np.ndarray | None = None  # the morph weights (breathChest, breathBelly) per frame
 
     @property
     def range(self) -> float:
@@ -138,8 +139,20 @@ def expected(name: str, condition: str, seconds: float, fps: float) -> Expected:
             rate = 60.0 / period
             shares = [(p - o) / period for o, p in zip(onsets, peaks, strict=False) if 0 < p - o < period]
             share = float(np.mean(shares)) if shares else 0.5
+    weights = np.stack([w[:frames] for w in tl.weights.values()], axis=1)
     return Expected(
-        name, condition, seconds, fps, t, volume, steady_start, steady_layer, rate, share, suspensions
+        name,
+        condition,
+        seconds,
+        fps,
+        t,
+        volume,
+        steady_start,
+        steady_layer,
+        rate,
+        share,
+        suspensions,
+        weights,
     )
 
 
@@ -456,6 +469,269 @@ def still_periods(
     return runs(t, speed(smooth(s), fps) < STILL_SPEED, min_length)
 
 
+# ----- one video alone: what a participant sees ---------------------------------------------
+NOISE_FACTOR = 3.0  # a pixel counts as moving when its temporal std exceeds this × the codec noise
+MIN_MOVING = 0.15  # grey levels: ... and at least this much
+MIN_BREATH_SHARE = 0.5  # of the chest region's motion (variance) the breathing must explain
+SINGLE_RATE_CYCLES = 1.5  # breaths of the steady layer the video must show for its rate to be checked
+RATE_RANGE = (4.0, 90.0)  # breaths/min searched by the periodogram
+RATE_STEP = 0.02  # breaths/min: the periodogram's grid
+OUTLINE = 0.3  # of the band's 99th-percentile gradient: where a pixel counts as an outline
+OUTLINE_QUANTILE = 99  # the outlines' motion is reported where they move most (this percentile)
+MAX_SUSPENDED_MOTION = 0.5  # a suspension's chest motion at most this share of the breathing's
+SUSPENSION_MARGIN = 0.15  # s: the ends of a suspension left out (the volume turns there)
+
+
+@dataclass
+class Single:
+    """One video's chest region measured alone (nothing subtracted): see :func:`single_video`.
+
+    share: the breathing's share of the chest region's motion (variance explained by the
+    pattern's morph weights). rate: the main motion's rate (breaths/min, the first principal
+    component's periodogram over the steady stretch), ``None`` where the pattern has no steady
+    rate; rate_checked: the stretch shows ≥ :data:`SINGLE_RATE_CYCLES` breaths of it.
+    main: the first principal component of the whole video, least-squares fitted to the
+    expected volume (volume units) — what moves most, as a participant sees it; main_r: its
+    correlation with the expected volume. breath_px: the outlines' motion per 10 % of volume
+    (video pixels); sway_px: the outlines' motion besides the breathing (1–99 % range, video
+    pixels). suspended: per suspension (start, end, chest motion during it over the
+    breathing's).
+    """
+
+    share: float
+    rate: float | None
+    rate_checked: bool
+    rate_note: str
+    main: np.ndarray
+    main_r: float
+    breath_px: float | None
+    sway_px: float | None
+    breath_range_px: float | None
+    suspended: list[tuple[float, float, float]]
+    moving: int
+
+    def to_json(self) -> dict:
+        return {
+            "breathing_share": _r(self.share),
+            "rate": _r(self.rate, 2),
+            "rate_checked": self.rate_checked,
+            "rate_note": self.rate_note,
+            "main_r": _r(self.main_r),
+            "breath_px_per_10pct": _r(self.breath_px),
+            "breath_range_px": _r(self.breath_range_px),
+            "sway_px": _r(self.sway_px),
+            "suspensions": [{"start": a, "end": b, "motion": _r(m)} for a, b, m in self.suspended],
+            "moving_pixels": self.moving,
+        }
+
+
+def codec_noise(x: np.ndarray) -> float:
+    """The grey-level noise of a pixel from one frame to the next (median over the pixels of
+    the second difference's std / √6: smooth motion hardly has one, noise does)."""
+    if len(x) < 3:
+        return 0.0
+    d2 = x[2:] - 2 * x[1:-1] + x[:-2]
+    return float(np.median(d2.std(axis=0))) / math.sqrt(6.0)
+
+
+def periodogram_rate(
+    t: np.ndarray, s: np.ndarray, lo: float = RATE_RANGE[0], hi: float = RATE_RANGE[1]
+) -> tuple[float | None, np.ndarray, np.ndarray]:
+    """The rate (breaths/min) of the sinusoid that best fits ``s`` besides a straight line
+    (least squares at every rate of a fine grid: a periodogram that is right with few cycles),
+    with the grid and each rate's explained share of the detrended signal."""
+    rates = np.arange(lo, hi + RATE_STEP / 2, RATE_STEP)
+    if len(s) < 8 or np.std(s) == 0:
+        return None, rates, np.zeros_like(rates)
+    tc = t - t.mean()
+    base = np.stack([np.ones_like(tc), tc], axis=1)
+    q, _ = np.linalg.qr(base)
+    r = s - q @ (q.T @ s)
+    total = float(r @ r)
+    if total <= 0:
+        return None, rates, np.zeros_like(rates)
+    w = 2 * np.pi * rates[:, None] / 60.0 * tc[None, :]
+    c, si = np.cos(w), np.sin(w)
+    # project out the line from the sinusoids too, then solve the 2×2 normal equations per rate
+    c = c - (c @ q) @ q.T
+    si = si - (si @ q) @ q.T
+    a11, a22, a12 = (c * c).sum(1), (si * si).sum(1), (c * si).sum(1)
+    b1, b2 = c @ r, si @ r
+    det = a11 * a22 - a12 * a12
+    ok = det > 1e-12 * np.maximum(a11 * a22, 1e-30)
+    power = np.zeros_like(rates)
+    power[ok] = (a22[ok] * b1[ok] ** 2 - 2 * a12[ok] * b1[ok] * b2[ok] + a11[ok] * b2[ok] ** 2) / det[ok]
+    power /= total
+    return float(rates[int(np.argmax(power))]), rates, power
+
+
+def motion_speed(x: np.ndarray, fps: float) -> np.ndarray:
+    """The chest region's speed per frame: RMS over the pixels of d(grey)/dt (grey levels/s,
+    by a straight-line fit over :data:`SPEED_WINDOW` s)."""
+    n = max(3, int(round(SPEED_WINDOW * fps)) | 1)
+    if len(x) < n:
+        return np.zeros(len(x))
+    d = signal.savgol_filter(x, n, 1, deriv=1, delta=1.0 / fps, axis=0, mode="interp")
+    return np.sqrt(np.mean(d * d, axis=1))
+
+
+def single_video(
+    frames: np.ndarray, info: VideoInfo, ex: Expected, weights: np.ndarray | None = None
+) -> Single:
+    """Measure one video's chest region from its own pixels, with nothing subtracted.
+
+    frames: the video's prepared frames (:func:`prepare`); ex: what it should show;
+    weights: the pattern's morph weights per frame (columns), default the volume.
+
+    1. The **moving pixels** of the band: temporal std above :data:`NOISE_FACTOR` × the codec
+       noise (:func:`codec_noise`) and :data:`MIN_MOVING` grey levels.
+    2. **The breathing's share** of their motion: the variance the morph weights explain by
+       least squares (the targets move the mesh linearly with their weights, and a blurred edge
+       that moves by less than its ramp changes its pixels linearly), over the total variance.
+       Everything else in the band — idle sway, arms, face, head — is the rest.
+    3. **The main motion**: the first principal component of the moving pixels over the whole
+       video, fitted to the expected volume for plotting; over the steady stretch (from the
+       steady layer's start) its first component's rate by a fine periodogram
+       (:func:`periodogram_rate`), checked where that stretch shows ≥ :data:`SINGLE_RATE_CYCLES`
+       breaths.
+    4. **Outlines**: where the mean frame's gradient is ≥ :data:`OUTLINE` of its 99th
+       percentile in the band (the silhouette and the inner outlines, the arms against the
+       torso), each pixel's motion is its grey change over its gradient (normal flow): the
+       breathing's per 10 % of volume (the regression slope) and the rest's 1–99 % range, each
+       at the :data:`OUTLINE_QUANTILE` th percentile of the outline pixels, in video pixels.
+    5. **Suspensions**: the band's RMS speed (:func:`motion_speed`) during each suspension
+       (less :data:`SUSPENSION_MARGIN` at each end) over its median while the pattern breathes
+       (faster than :data:`ALLOWED_SPEED`).
+    """
+    n = min(len(frames), len(ex.t))
+    t, v = ex.t[:n], ex.volume[:n]
+    x = band(frames[:n])
+    w = (v[:, None] if weights is None else np.asarray(weights, dtype=np.float64)[:n]).copy()
+    x -= x.mean(axis=0)
+    noise = codec_noise(x)
+    std = x.std(axis=0)
+    moving = std > max(MIN_MOVING, NOISE_FACTOR * noise)
+    xm = x[:, moving]
+    # 2. the breathing's share
+    w = w - w.mean(axis=0)
+    keep = w.std(axis=0) > 1e-9
+    share = 0.0
+    if xm.size and keep.any():
+        q, _ = np.linalg.qr(w[:, keep])
+        fit = q.T @ xm
+        total = float((xm * xm).sum())
+        share = float((fit * fit).sum()) / total if total > 0 else 0.0
+    # 3. the main motion
+    main = np.zeros(n)
+    main_r = 0.0
+    rate, rate_checked, note = None, False, "no steady breathing to the end"
+    if xm.shape[1] >= 1 and n >= 3:
+        pc, _ = first_component(xm)
+        s = xm @ pc
+        vc = v - v.mean()
+        if np.std(s) > 0 and np.std(vc) > 0:
+            main_r = float(np.corrcoef(s, vc)[0, 1])
+            k = float(s @ vc) / float(s @ s)
+            main = s * k + v.mean()
+            main_r = abs(main_r)
+        if ex.rate is not None and ex.steady_start is not None:
+            sel = t >= ex.steady_start - EDGE_SLACK
+            span = float(t[sel][-1] - t[sel][0]) if sel.sum() > 1 else 0.0
+            cycles = span * ex.rate / 60.0
+            if sel.sum() >= 8:
+                ys = xm[sel] - xm[sel].mean(axis=0)
+                pc2, _ = first_component(ys)
+                rate, _, _ = periodogram_rate(t[sel], ys @ pc2)
+                rate_checked = cycles >= SINGLE_RATE_CYCLES
+                note = f"{cycles:.1f} breaths of the steady layer"
+            else:
+                note = "steady breathing too short"
+    # 4. outlines
+    breath_px = sway_px = range_px = None
+    scale = info.size[1] / frames.shape[1] if frames.shape[1] else 1.0
+    mean = frames[:n, band_rows(frames.shape[1]), :].mean(axis=0)
+    gy, gx = np.gradient(mean.astype(np.float64))
+    g = np.hypot(gx, gy).ravel()
+    vc = v - v.mean()
+    if g.size and np.percentile(g, 99) > 0 and float(vc @ vc) > 0:
+        edge = g >= OUTLINE * float(np.percentile(g, 99))
+        if edge.any():
+            xe = x[:, edge]
+            slope = (vc @ xe) / float(vc @ vc)  # grey per unit volume
+            rest = xe - np.outer(vc, slope)
+            lo, hi = np.percentile(rest, [1, 99], axis=0)
+            breath_px = float(np.percentile(np.abs(slope) / g[edge], OUTLINE_QUANTILE)) * 0.1 * scale
+            sway_px = float(np.percentile((hi - lo) / g[edge], OUTLINE_QUANTILE)) * scale
+            range_px = breath_px * 10 * spread(v)
+    # 5. suspensions
+    suspended = []
+    if ex.suspensions and xm.size:
+        sp = motion_speed(xm, info.fps)
+        breathing = speed(smooth(v), info.fps) >= ALLOWED_SPEED
+        ref = float(np.median(sp[breathing])) if breathing.any() else 0.0
+        for a, b in ex.suspensions:
+            inside = (t >= a + SUSPENSION_MARGIN) & (t <= b - SUSPENSION_MARGIN)
+            ratio = float(sp[inside].mean()) / ref if inside.any() and ref > 0 else math.nan
+            suspended.append((a, b, ratio))
+    return Single(
+        share,
+        rate,
+        rate_checked,
+        note,
+        main,
+        main_r,
+        breath_px,
+        sway_px,
+        range_px,
+        suspended,
+        int(moving.sum()),
+    )
+
+
+def single_checks(one: Single, ex: Expected) -> list[Check]:
+    """The checks of a video measured alone: the breathing's share of the chest region's
+    motion ≥ :data:`MIN_BREATH_SHARE`; the main motion's rate within ±:data:`RATE_TOLERANCE`
+    of the steady layer's where the video shows ≥ :data:`SINGLE_RATE_CYCLES` breaths of it;
+    each suspension's motion ≤ :data:`MAX_SUSPENDED_MOTION` of the breathing's."""
+    checks = [
+        Check(
+            "alone: share",
+            one.share >= MIN_BREATH_SHARE,
+            f"the breathing is {one.share:.0%} of the chest region's motion (≥ {MIN_BREATH_SHARE:.0%})",
+        )
+    ]
+    if ex.rate is None:
+        checks.append(Check("alone: rate", True, "no steady breathing at the end: not checked"))
+    elif not one.rate_checked or one.rate is None:
+        checks.append(
+            Check(
+                "alone: rate",
+                True,
+                f"not checked ({one.rate_note}, < {SINGLE_RATE_CYCLES:g})"
+                + ("" if one.rate is None else f": {one.rate:.1f} breaths/min"),
+            )
+        )
+    else:
+        d = one.rate - ex.rate
+        checks.append(
+            Check(
+                "alone: rate",
+                abs(d) <= RATE_TOLERANCE,
+                f"main motion {one.rate:.1f} breaths/min, expected {ex.rate:.1f} ± {RATE_TOLERANCE:g}",
+            )
+        )
+    for a, b, m in one.suspended:
+        checks.append(
+            Check(
+                "alone: suspension",
+                math.isfinite(m) and m <= MAX_SUSPENDED_MOTION,
+                f"{a:.2f}–{b:.2f} s: the chest region moves {m:.0%} as fast as while breathing "
+                f"(≤ {MAX_SUSPENDED_MOTION:.0%})",
+            )
+        )
+    return checks
+
+
 # ----- the verdicts -------------------------------------------------------------------------
 @dataclass
 class Check:
@@ -486,6 +762,7 @@ class Result:
     expect: Expected
     work_shape: tuple[int, int] | None = None  # the analysed frames' size
     raw_pattern: ChestProjection | None = None  # the pair's own pattern (before the matched filter)
+    single: Single | None = None  # the video measured alone (nothing subtracted)
 
     @property
     def ok(self) -> bool:
@@ -509,6 +786,7 @@ class Result:
             "still": [list(x) for x in self.still],
             "suspensions": [list(x) for x in self.suspensions],
             "shape_r": _r(self.shape_r),
+            "single": None if self.single is None else self.single.to_json(),
             "checks": [{"check": c.name, "ok": c.ok, "detail": c.detail} for c in self.checks],
         }
 
@@ -603,6 +881,10 @@ def verify_state(
         )
     for r in results:
         r.work_shape, r.raw_pattern = shape, own
+        if r.condition in prepared:
+            ex = expects[r.condition]
+            r.single = single_video(prepared[r.condition], r.info, ex, ex.weights)
+            r.checks.extend(single_checks(r.single, ex))
     return results
 
 
@@ -781,6 +1063,16 @@ def _periods(xs: list[tuple[float, float]]) -> str:
     return ", ".join(f"{a:.1f}–{b:.1f}" for a, b in xs) or "—"
 
 
+def _single_cells(one: Single | None) -> tuple[str, str, str, str, str]:
+    if one is None:
+        return ("—",) * 5
+    rate = "—" if one.rate is None else f"{one.rate:.1f}" + ("" if one.rate_checked else "*")
+    px = "—" if one.breath_px is None else f"{one.breath_px:.2f}"
+    sway = "—" if one.sway_px is None else f"{one.sway_px:.2f}"
+    sus = ", ".join(f"{m:.0%}" for _, _, m in one.suspended) or "—"
+    return rate, f"{one.share:.0%}", px, sway, sus
+
+
 def table(results: list[Result]) -> str:
     head = (
         "video",
@@ -789,6 +1081,11 @@ def table(results: list[Result]) -> str:
         "amp×ctrl (want)",
         "still s (suspensions)",
         "shape r",
+        "alone: rate",
+        "share",
+        "px/10%",
+        "sway px",
+        "susp. motion",
         "result",
     )
     rows = []
@@ -807,6 +1104,7 @@ def table(results: list[Result]) -> str:
                 f"{amp} ({wamp})",
                 f"{_periods(r.still)} ({_periods(r.suspensions)})",
                 f"{r.shape_r:.2f}",
+                *_single_cells(r.single),
                 verdict,
             )
         )
@@ -815,6 +1113,12 @@ def table(results: list[Result]) -> str:
     for row in rows:
         lines.append("  ".join(c.ljust(w) for c, w in zip(row[:-1], widths, strict=True)) + "  " + row[-1])
     n_ok = sum(r.ok for r in results)
+    lines.append(
+        "alone: each video by itself, nothing subtracted — the main motion's rate (* not checked: "
+        "too few breaths), the breathing's share of the chest region's motion, the outlines' "
+        "motion per 10 % of volume and besides the breathing (video pixels), the chest's motion "
+        "in each suspension relative to its breathing"
+    )
     lines.append(f"{n_ok} of {len(results)} videos show what their pattern says")
     return "\n".join(lines)
 
