@@ -6,7 +6,9 @@ Into the output folder (default ``out/stimuli``, where ``respira study serve`` l
   lengths, staging, faces and idle motion (the viewer's render mode);
 - ``pairs/<state>.mp4`` — control and expressive side by side (labelled), to compare them;
 - ``contact-sheet.png`` — per state, a frame of each condition at the moment their volumes
-  differ most, and the difference of the two frames (amplified: it shows only the breathing);
+  differ most, the difference of the two frames (amplified: it shows only the breathing), and
+  each video's main motion measured alone (what a participant sees: ``study verify``'s
+  single-video measure);
 - ``plots/<state>.png`` — the respiratory volume of each pair over time (``respira.plot``);
 - ``manifest.json`` — the size, frame rate, seed, browser and, per video, its frame count and
   a digest of its raw frames (two renders of the same input have the same digests).
@@ -279,8 +281,43 @@ def most_different_time(name: str, fps: float, seconds: float) -> float:
     return i / fps
 
 
+def alone_plot(folder: Path, name: str, size: tuple[int, int]):
+    """A tile (PIL image of ``size``): each video's main motion measured alone (the single-video
+    measure of ``study verify``: its chest region's first principal component, nothing
+    subtracted, fitted to the expected volume) over the expected volume, with the breathing's
+    share of the motion and the main motion's rate — what a participant sees."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from PIL import Image
+
+    from . import verify
+
+    w, h = size
+    fig = Figure(figsize=(w / 100, h / 100), dpi=100, layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    notes = []
+    for cond, color in (("control", "C0"), ("expressive", "C1")):
+        info, frames = verify.read_video(folder / video_name(name, cond))
+        ex = verify.expected(name, cond, info.frames / info.fps, info.fps)
+        one = verify.single_video(verify.prepare(frames), info, ex, ex.weights)
+        n = min(len(one.main), len(ex.t))
+        ax.plot(ex.t[:n], ex.volume[:n] * 100, color=color, lw=0.8, ls="--", alpha=0.7)
+        ax.plot(ex.t[:n], one.main[:n] * 100, color=color, lw=1.4)
+        rate = "—" if one.rate is None else f"{one.rate:.0f}/min"
+        notes.append(f"{cond[:3]} {one.share:.0%}, {rate}")
+    ax.set_title("alone, breathing share, rate: " + " | ".join(notes), fontsize=6.5, loc="left")
+    ax.tick_params(labelsize=6)
+    ax.set_ylabel("volume %", fontsize=6)
+    ax.grid(alpha=0.3)
+    fig.canvas.draw()
+    rgba = np.asarray(fig.canvas.buffer_rgba())
+    return Image.fromarray(rgba[..., :3].copy()).resize((w, h))
+
+
 def contact_sheet(folder: Path, names: Sequence[str], path: Path) -> Path:
-    """Per state: control, expressive (at their most different moment) and their difference."""
+    """Per state: control, expressive (at their most different moment), their difference, and
+    each video's main motion measured alone (:func:`alone_plot`)."""
     from PIL import Image, ImageDraw, ImageFont
 
     font = ImageFont.truetype(str(font_path()), 15)
@@ -300,14 +337,15 @@ def contact_sheet(folder: Path, names: Sequence[str], path: Path) -> Path:
     label_h, gap = 22, 6
     cols = 2  # two states side by side
     rows = math.ceil(len(tiles) / cols)
-    block_w = 3 * tw + 2 * gap
+    block_w = 4 * tw + 3 * gap
     size = (cols * block_w + (cols + 1) * 16, 40 + rows * (th + label_h + gap) + 8)
     sheet = Image.new("RGB", size, (24, 26, 30))
     draw = ImageDraw.Draw(sheet)
     draw.text(
         (16, 10),
         f"Respira stimuli: control | expressive | difference ×{DIFF_GAIN:g} (the breathing "
-        "alone), at the moment the two volumes differ most",
+        "alone), at the moment the two volumes differ most | each video alone: its main motion "
+        "(solid) over its volume (dashed)",
         font=font,
         fill=(235, 235, 235),
     )
@@ -316,12 +354,13 @@ def contact_sheet(folder: Path, names: Sequence[str], path: Path) -> Path:
         x0 = 16 + c * (block_w + 16)
         y0 = 40 + r * (th + label_h + gap)
         draw.text((x0, y0 + 2), f"{n}  (t = {t:.2f} s)", font=font, fill=(255, 255, 255))
+        imgs = [*imgs, alone_plot(folder, n, (tw, th))]
         for j, img in enumerate(imgs):
             x = x0 + j * (tw + gap)
             sheet.paste(img.resize((tw, th), Image.LANCZOS), (x, y0 + label_h))
             draw.text(
                 (x + 4, y0 + label_h + 3),
-                ("control", "expressive", "difference")[j],
+                ("control", "expressive", "difference", "")[j],
                 font=small,
                 fill=(255, 255, 255),
             )
