@@ -5,7 +5,8 @@
  *
  * - Sway: each joint angle is a sum of three sines whose frequencies (0.06–0.33 Hz) and phases
  *   come from the seeded hash of the TypeScript runtime (`noise`, spec/MODEL.md §8), with
- *   amplitudes of a fraction of a degree (spine, neck, head, arms) to a few degrees (fingers).
+ *   amplitudes of a few hundredths of a degree (spine, chest, arms) to half a degree (neck, head)
+ *   and 1.5° (fingers): {@link AMPLITUDE}.
  * - Blinks: time is cut into slots of {@link BLINK_SLOT} s; each slot has one blink at a seeded
  *   offset (so blinks come every 1.2–6 s, about 17 a minute), closing in 0.07 s, closed 0.05 s,
  *   opening in 0.16 s; one slot in five adds a second blink 0.35 s later.
@@ -41,18 +42,23 @@ export interface IdlePose {
   blink: number;
 }
 
-/** Amplitudes (degrees) per channel: [x, y, z]. */
+/**
+ * Amplitudes (degrees) per channel: [x, y, z]. Calibrated on the rendered frames
+ * (docs/rendering.md, "Idle motion"): the torso and the arms sway by a fraction of what the
+ * breathing moves their outlines, so that a video's main motion in the chest region is its
+ * breathing; the neck and head (above the chest) a little more.
+ */
 const AMPLITUDE: Record<string, Angles> = {
-  spine: [0.35, 0.3, 0.25],
-  chest: [0.25, 0.25, 0.2],
-  neck: [0.7, 1.1, 0.5],
-  head: [0.5, 0.8, 0.4],
-  upperArmL: [0.7, 0.25, 0.4],
-  upperArmR: [0.7, 0.25, 0.4],
-  lowerArmL: [1.0, 0.0, 0.0],
-  lowerArmR: [1.0, 0.0, 0.0],
+  spine: [0.04, 0.035, 0.03],
+  chest: [0.03, 0.03, 0.025],
+  neck: [0.35, 0.55, 0.25],
+  head: [0.3, 0.45, 0.2],
+  upperArmL: [0.06, 0.025, 0.04],
+  upperArmR: [0.06, 0.025, 0.04],
+  lowerArmL: [0.08, 0.0, 0.0],
+  lowerArmR: [0.08, 0.0, 0.0],
 };
-const FINGERS = 2.5; // degrees
+const FINGERS = 1.5; // degrees
 const CHANNELS = Object.keys(AMPLITUDE);
 
 function u01(seed: number, a: number, b: number, c: number): number {
