@@ -381,24 +381,48 @@ function checkOut(what: string, out: Floats, need: number, per: string): void {
 }
 
 /**
- * sin(x) for x ∈ [−π/2, π/2], by the minimax odd polynomial of degree 17 (within 2e-19 of sin
- * on the interval; its first coefficient one unit in the last place from the fit's, so that
- * sin(±π/2) comes out ±1 exactly), evaluated by Estrin's scheme: the pairs are independent, so
- * the chain of dependent operations is short. Sine cycles are its only users.
+ * The minimax odd polynomial of degree 17 for sin(x) on [−π/2, π/2], within 2e-19 of it:
+ * sin x ≈ x + x·z·(S₀ + S₁z + … + S₇z⁷) with z = x² (S₀ one unit in the last place from the
+ * fit's, so that sin(±π/2) comes out ±1 exactly).
  */
-function sinHalf(x: number): number {
+const SIN = Float64Array.of(
+  -0.16666666666666663,
+  0.008333333333333115,
+  -0.00019841269841185962,
+  2.7557319207787027e-6,
+  -2.505210660664464e-8,
+  1.6058927836772275e-10,
+  -7.642712934980306e-13,
+  2.718496439404076e-15,
+);
+
+/**
+ * sin(x) for x ∈ [−π/2, π/2] by {@link SIN}'s polynomial, its coefficients given (a kernel
+ * reads them into variables before its loop: as constants, V8 would materialise each one again
+ * for every breather), evaluated by Estrin's scheme: the pairs are independent, so the chain of
+ * dependent operations is short.
+ */
+function sinOf(
+  x: number,
+  s0: number,
+  s1: number,
+  s2: number,
+  s3: number,
+  s4: number,
+  s5: number,
+  s6: number,
+  s7: number,
+): number {
   const z = x * x;
   const z2 = z * z;
   const z4 = z2 * z2;
-  const q =
-    -0.16666666666666663 +
-    z * 0.008333333333333115 +
-    z2 * (-0.00019841269841185962 + z * 2.7557319207787027e-6) +
-    z4 *
-      (-2.505210660664464e-8 +
-        z * 1.6058927836772275e-10 +
-        z2 * (-7.642712934980306e-13 + z * 2.718496439404076e-15));
+  const q = s0 + z * s1 + z2 * (s2 + z * s3) + z4 * (s4 + z * s5 + z2 * (s6 + z * s7));
   return x + x * (z * q);
+}
+
+/** sin(x) for x ∈ [−π/2, π/2] ({@link sinOf}). Sine cycles are its only users. */
+function sinHalf(x: number): number {
+  return sinOf(x, SIN[0], SIN[1], SIN[2], SIN[3], SIN[4], SIN[5], SIN[6], SIN[7]);
 }
 
 /**
@@ -1059,7 +1083,8 @@ const A_PEAK = 3;
 const A_PAUSE = 4; // the post-inspiratory pause (s)
 const A_HALF_INV_ANCHOR = 5; // 1 / (2τa)
 const A_KNOT = 6; // the first four inner knots (2 past the last one: never reached)
-const ARGS = 10;
+const A_HALF_PI = 10;
+const ARGS = 11;
 /**
  * The kernels take the breathers this many at a time: V8 then optimises them as functions
  * called often (a long loop in a function called a few times is optimised "on stack
@@ -1072,6 +1097,7 @@ function argsOf(shape: Shape): Float64Array {
   args[A_PEAK] = shape.peak;
   args[A_PAUSE] = shape.pauseIn;
   args[A_HALF_INV_ANCHOR] = 0.5 * shape.invAnchorTau;
+  args[A_HALF_PI] = HALF_PI;
   for (let j = 0; j < 4; j++) args[A_KNOT + j] = j < shape.inner ? shape.table[ROW * (j + 1) + TAU] : 2.0;
   return args;
 }
@@ -1178,6 +1204,15 @@ function sine(
   const knot3 = args[A_KNOT + 2];
   const knot4 = args[A_KNOT + 3];
   const one = knot2 > 1.0;
+  const halfPi = args[A_HALF_PI];
+  const s0 = SIN[0];
+  const s1 = SIN[1];
+  const s2 = SIN[2];
+  const s3 = SIN[3];
+  const s4 = SIN[4];
+  const s5 = SIN[5];
+  const s6 = SIN[6];
+  const s7 = SIN[7];
   if (
     start.length < to ||
     period.length < to ||
@@ -1199,7 +1234,9 @@ function sine(
     tau = tau < 0.0 ? 0.0 : tau > 1.0 ? 1.0 : tau;
     const k = one ? +(tau >= knot) : +(tau >= knot) + +(tau >= knot2) + +(tau >= knot3) + +(tau >= knot4);
     const row = ROW * k;
-    const s = table[row + E1] * sinHalf((tau - table[row]) * table[row + E2] - HALF_PI) + table[row + Y0];
+    const s =
+      table[row + E1] * sinOf((tau - table[row]) * table[row + E2] - halfPi, s0, s1, s2, s3, s4, s5, s6, s7) +
+      table[row + Y0];
     const w = 0.5 - tau * halfInvAnchorTau;
     let v = span[i] * s + lo[i] + anchor[i] * (w + Math.abs(w));
     v = v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v;
@@ -1295,6 +1332,15 @@ function evaluate(
   const knot2 = args[A_KNOT + 1];
   const knot3 = args[A_KNOT + 2];
   const knot4 = args[A_KNOT + 3];
+  const halfPi = args[A_HALF_PI];
+  const s0 = SIN[0];
+  const s1 = SIN[1];
+  const s2 = SIN[2];
+  const s3 = SIN[3];
+  const s4 = SIN[4];
+  const s5 = SIN[5];
+  const s6 = SIN[6];
+  const s7 = SIN[7];
   if (
     start.length < to ||
     period.length < to ||
@@ -1332,7 +1378,10 @@ function evaluate(
     const u = tau - table[row];
     let s: number;
     if (code === PIECEWISE) s = table[row + E1] * u + table[row + Y0];
-    else if (code === SINE) s = table[row + E1] * sinHalf(u * table[row + E2] - HALF_PI) + table[row + Y0];
+    else if (code === SINE)
+      s =
+        table[row + E1] * sinOf(u * table[row + E2] - halfPi, s0, s1, s2, s3, s4, s5, s6, s7) +
+        table[row + Y0];
     else s = ((table[row + E3] * u + table[row + E2]) * u + table[row + E1]) * u + table[row + Y0];
     const w = 0.5 - tau * halfInvAnchorTau;
     let v = span[i] * s + lo[i] + anchor[i] * (w + Math.abs(w));
