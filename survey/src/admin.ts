@@ -12,9 +12,17 @@ interface Cell {
 }
 
 interface Progress {
-  participants: { started: number; completed: number; in_progress: number; saved: number; resumed: number };
+  participants: {
+    started: number;
+    completed: number;
+    in_progress: number;
+    saved: number;
+    resumed: number;
+    repeated_platform_ids: number;
+  };
   ratings: { total: number; expected_per_participant: number; last_rated_at: string | null };
   median_duration_s: number | null;
+  platform_id_days: number;
   states: ({ state: string } & Record<"control" | "expressive", Cell>)[];
 }
 
@@ -79,6 +87,8 @@ async function show(): Promise<void> {
       <div class="stat"><b>${p.participants.resumed}</b><span>came back</span></div>
       <div class="stat"><b>${p.ratings.total}</b><span>ratings</span></div>
       <div class="stat"><b>${duration(p.median_duration_s)}</b><span>median time to complete</span></div>
+      <div class="stat" data-testid="repeated"><b>${p.participants.repeated_platform_ids}</b>
+        <span>platform ids with more than one session</span></div>
     </div>
     <div class="card">
       <h2>Ratings per state</h2>
@@ -91,7 +101,8 @@ async function show(): Promise<void> {
     <div class="card">
       <h2>Data</h2>
       <p>Ratings in long format (<code>participant, state, condition, position, rating, response_time_ms,
-      rated_at</code>), and one row per participant (demographics, timing, platform ids).</p>
+      rated_at, play_to_rating_ms</code>), and one row per participant (demographics, timing, platform
+      ids).</p>
       <div class="downloads">
         <button class="jspsych-btn btn-primary" data-export="ratings.csv">ratings.csv</button>
         <button class="jspsych-btn" data-export="ratings.json">ratings.json</button>
@@ -100,15 +111,44 @@ async function show(): Promise<void> {
         <button class="jspsych-btn" id="refresh">Refresh</button>
         <button class="jspsych-btn" id="logout">Sign out</button>
       </div>
+    </div>
+    <div class="card">
+      <h2>Platform ids</h2>
+      <p>Prolific and MTurk ids are kept only to pay the participants, and erased at the latest
+      ${p.platform_id_days} days after a session began. Once you have paid the completed sessions, erase
+      their ids now (the sessions in progress keep theirs). The participants export keeps the
+      platform's name and <code>platform_sessions</code>.</p>
+      <div class="downloads">
+        <button class="jspsych-btn" id="forget">Erase the platform ids of completed sessions</button>
+        <span id="forgotten" role="status"></span>
+      </div>
     </div>`;
   root
     .querySelectorAll<HTMLButtonElement>("[data-export]")
     .forEach((b) => b.addEventListener("click", () => void download(b.dataset.export ?? "", token)));
   document.getElementById("refresh")?.addEventListener("click", () => void show());
+  document.getElementById("forget")?.addEventListener("click", () => void forget(token));
   document.getElementById("logout")?.addEventListener("click", () => {
     sessionStorage.removeItem(TOKEN);
     login();
   });
+}
+
+async function forget(token: string): Promise<void> {
+  if (!window.confirm("Erase the platform ids of every completed session? This cannot be undone.")) return;
+  const response = await fetch("/api/admin/forget-platform-ids", {
+    method: "POST",
+    headers: { Authorization: `Bearer ${token}`, "Content-Type": "application/json" },
+    body: "{}",
+    cache: "no-store",
+  });
+  const body = await response.json().catch(() => ({}));
+  const status = document.getElementById("forgotten");
+  if (status) {
+    status.textContent = response.ok
+      ? `Erased the platform ids of ${body.erased} completed session(s).`
+      : `Not erased: ${body.message ?? response.status}`;
+  }
 }
 
 async function download(name: string, token: string): Promise<void> {

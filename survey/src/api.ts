@@ -35,6 +35,10 @@ export interface Study {
   scale: { min: number; max: number; low: string; high: string };
   demographics: { field: string; question: string; options: Option[] }[];
   platforms: Record<string, [string, string, string]>;
+  /** what the consent page calls each platform's participant id, e.g. "Prolific ID" */
+  platform_labels: Record<string, string>;
+  /** platform ids are erased at the latest this many days after the session began */
+  platform_id_days: number;
   consent_html?: string;
 }
 

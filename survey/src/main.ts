@@ -35,6 +35,7 @@ const progressText = document.getElementById("progress-text") as HTMLElement;
 const progressFill = document.getElementById("progress-fill") as HTMLElement;
 const saveButton = document.getElementById("save") as HTMLButtonElement;
 const noticeBox = document.getElementById("notice") as HTMLElement;
+const footer = document.getElementById("foot") as HTMLElement;
 
 let study: Study;
 
@@ -126,16 +127,59 @@ function platformFromUrl(): Record<string, string> | null {
   return kept ? (JSON.parse(kept) as Record<string, string>) : null;
 }
 
+/** What is said about privacy: "anonymous" without a platform id; with one (Prolific, MTurk)
+ * "pseudonymous", naming the id and how long it is kept (the server erases it after that). */
+interface Privacy {
+  fact: string;
+  consent: string;
+  codeHint: string;
+  footer: string;
+}
+
+function privacy(platform: Record<string, string> | null): Privacy {
+  const nothingElse = "no name, e-mail, IP address or browser details";
+  if (!platform) {
+    return {
+      fact: `<b>Anonymous</b>: ${nothingElse}`,
+      consent: `<p><b>Taking part is voluntary and anonymous.</b> You will answer four questions about
+        yourself (age band, gender, education, region) and rate ${study.n_trials} videos. Nothing else is
+        stored: no name, no e-mail, no IP address, no details of your browser or device.</p>
+        <p>Your ratings are stored as you give them. You can stop at any time; if you stop, the ratings
+        you gave so far stay in the study's data, without anything that identifies you.</p>`,
+      codeHint: "it is not linked to you in any way",
+      footer: `Anonymous study: ${nothingElse} are stored.`,
+    };
+  }
+  const label = study.platform_labels[platform.platform] ?? "platform ID";
+  const days = study.platform_id_days;
+  return {
+    fact: `<b>Pseudonymous</b>: your ${esc(label)} is stored with your answers, only to pay you, and is
+      deleted after payment — at the latest ${days} days after you start; ${nothingElse}`,
+    consent: `<p><b>Taking part is voluntary. Your answers are pseudonymous:</b> they are stored with your
+      ${esc(label)}, which the researchers need to pay you and to see that each person takes part once.
+      Your ${esc(label)} is deleted once you have been paid, at the latest ${days} days after you start;
+      from then on nothing links your answers to you.</p>
+      <p>You will answer four questions about yourself (age band, gender, education, region) and rate
+      ${study.n_trials} videos. Nothing else is stored: no name, no e-mail, no IP address, no details of
+      your browser or device.</p>
+      <p>Your ratings are stored as you give them. You can stop at any time; if you stop, the ratings you
+      gave so far stay in the study's data.</p>`,
+    codeHint: "keep it to yourself",
+    footer: `Pseudonymous study: your ${label} is kept at most ${days} days; ${nothingElse} are stored.`,
+  };
+}
+
 // ----- the pages --------------------------------------------------------------------------
 async function welcome(platform: Record<string, string> | null): Promise<void> {
   showProgress(null);
+  footer.textContent = privacy(platform).footer;
   const choice = await page(
     `<h1>How do virtual humans breathe when they feel?</h1>
      <p class="lead">In this study you watch short videos of a virtual human and say how well it seems
      to experience an emotion or another affective state, such as excitement, relief or fear.</p>
      <ul class="facts">
        <li><b>${study.n_trials} short videos</b>, two for each of ${study.states.length} states</li>
-       <li><b>Anonymous</b>: no name, e-mail, IP address or browser details</li>
+       <li>${privacy(platform).fact}</li>
        <li><b>Take a break any time</b>: your answers are saved as you go</li>
      </ul>`,
     ["Start", "I have a resume code"],
@@ -205,11 +249,7 @@ async function consent(platform: Record<string, string> | null): Promise<void> {
     `<h2>Before you start</h2>
      <p>This study is part of research on how the breathing of a virtual human changes how people
      perceive its emotions. It takes about 20 minutes.</p>
-     <p><b>Taking part is voluntary and anonymous.</b> You will answer four questions about yourself
-     (age band, gender, education, region) and rate ${study.n_trials} videos. Nothing else is stored:
-     no name, no e-mail, no IP address, no details of your browser or device.</p>
-     <p>Your ratings are stored as you give them. You can stop at any time; if you stop, the ratings
-     you gave so far stay in the study's data, without anything that identifies you.</p>
+     ${privacy(platform).consent}
      <p>Do you agree to take part?</p>`;
   const choice = await page(text, ["I agree — continue", "I do not agree"]);
   if (choice !== 0) {
@@ -255,7 +295,7 @@ async function demographics(platform: Record<string, string> | null): Promise<vo
      or any other — with this code:</p>
      ${codeBox(started.resume_code)}
      <p class="hint">Write it down or copy it now. It is the only way back to your session from another
-     device; it is not linked to you in any way.</p>`,
+     device; ${privacy(platform).codeHint}.</p>`,
     ["Continue"],
   );
   await instructions(started.session);

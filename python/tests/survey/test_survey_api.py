@@ -183,6 +183,7 @@ def test_save_and_resume_on_another_device(client, db):
         "in_progress": 1,
         "saved": 1,
         "resumed": 1,
+        "repeated_platform_ids": 0,
     }
     assert progress["ratings"]["total"] == 4
 
@@ -925,3 +926,74 @@ def test_the_docs_define_response_time_ms_alike():
     ):
         assert words in survey and words in data, column
     assert "from the video's start to the rating" not in data
+
+
+# ----- platform ids: pseudonymous, kept for a stated time, flagged when repeated (point 4) ---------
+def prolific(pid: str) -> dict:
+    return {"platform": "prolific", "pid": pid, "study": "S1", "session": "X" + pid}
+
+
+def test_the_study_says_how_long_platform_ids_are_kept(client):
+    study = client.get("/api/study").json()
+    assert study["platform_id_days"] == 30
+    assert study["platform_labels"] == {"prolific": "Prolific ID", "mturk": "MTurk Worker ID"}
+
+
+def test_a_platform_id_that_started_more_than_one_session_is_flagged(client, db):
+    first, _ = start(client, platform=prolific("5f1a2b3c4d5e6f7a8b9c0d1e"))
+    start(client, platform=prolific("aaaaaaaaaaaaaaaaaaaaaaaa"))
+    start(client)
+    again, _ = start(client, platform=prolific("5f1a2b3c4d5e6f7a8b9c0d1e"))  # the same person, again
+    people = client.get("/api/admin/participants.json", headers=ADMIN).json()
+    assert [p["platform_sessions"] for p in people] == [2, 1, None, 2]
+    csv_head = client.get("/api/admin/participants.csv", headers=ADMIN).text.splitlines()[0]
+    assert csv_head.split(",") == list(store.PARTICIPANT_COLUMNS) and "platform_sessions" in csv_head
+    progress = client.get("/api/admin/progress", headers=ADMIN).json()
+    assert progress["participants"]["repeated_platform_ids"] == 1
+
+
+def test_platform_ids_are_erased_after_payment(client, db):
+    """The admin view's "erase the platform ids of completed sessions": their ids go, the
+    sessions in progress keep theirs (they are not paid yet), the repeat flag stays."""
+    done, session = start(client, platform=prolific("5f1a2b3c4d5e6f7a8b9c0d1e"))
+    for trial in session["trials"]:
+        rate(client, done, trial)
+    assert (
+        client.post("/api/session/complete", headers=bearer(done), json={"request_id": rid()}).status_code
+        == 200
+    )
+    start(client, platform=prolific("5f1a2b3c4d5e6f7a8b9c0d1e"))
+    start(client, platform=prolific("bbbbbbbbbbbbbbbbbbbbbbbb"))
+    refused(client.post("/api/admin/forget-platform-ids", json={}), 401, "missing_admin_token")
+    r = client.post("/api/admin/forget-platform-ids", headers=ADMIN, json={})
+    assert r.status_code == 200 and r.json() == {"erased": 1}
+    people = client.get("/api/admin/participants.json", headers=ADMIN).json()
+    assert [
+        (p["platform"], p["platform_pid"], p["platform_study"], p["platform_session"]) for p in people
+    ] == [
+        ("prolific", None, None, None),
+        ("prolific", "5f1a2b3c4d5e6f7a8b9c0d1e", "S1", "X5f1a2b3c4d5e6f7a8b9c0d1e"),
+        ("prolific", "bbbbbbbbbbbbbbbbbbbbbbbb", "S1", "Xbbbbbbbbbbbbbbbbbbbbbbbb"),
+    ]
+    assert [p["platform_sessions"] for p in people] == [2, 2, 1]
+    assert client.post("/api/admin/forget-platform-ids", headers=ADMIN, json={}).json() == {"erased": 0}
+
+
+def test_platform_ids_are_erased_when_their_time_is_up(make_config, clock, db_url):
+    """No platform id outlives what the consent page promised: at start (and every hour) the
+    server erases those of sessions started more than --platform-id-days ago."""
+    from starlette.testclient import TestClient
+
+    from respira.survey.server import create_app
+
+    day = 24 * 3600 * 1000
+    with TestClient(create_app(make_config()), base_url="http://127.0.0.1:8000") as client:
+        client.clock = clock
+        start(client, platform=prolific("cccccccccccccccccccccccc"))
+        clock.advance(-9 * day)
+        start(client, platform=prolific("dddddddddddddddddddddddd"))
+        clock.advance(9 * day)
+    clock.advance(25 * day)  # 25 days after the first, 34 after the second
+    with TestClient(create_app(make_config(platform_id_days=30)), base_url="http://127.0.0.1:8000") as client:
+        people = client.get("/api/admin/participants.json", headers=ADMIN).json()
+    assert [p["platform_pid"] for p in people] == [None, "cccccccccccccccccccccccc"]

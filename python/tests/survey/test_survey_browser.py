@@ -137,10 +137,18 @@ def test_a_person_takes_the_whole_survey(backend, db_url, stimuli, dist, browser
         page.goto(f"{server.url}/?PROLIFIC_PID=5f1a2b3c4d5e6f7a8b9c0d1e&STUDY_ID=S1&SESSION_ID=X1")
         page.get_by_role("button", name="Start", exact=True).wait_for()
         assert "PROLIFIC_PID" not in page.url  # the ids leave the address bar at once
+        # a Prolific id is stored: pseudonymous, and for how long
+        welcome = page.locator(".card").inner_text()
+        assert "Pseudonymous" in welcome and "Prolific ID" in welcome and "30 days" in welcome, welcome
+        assert "Anonymous" not in welcome
+        assert "Pseudonymous study" in page.locator("#foot").inner_text()
         steps.shot(page, "welcome")
         page.get_by_role("button", name="Start", exact=True).click()
 
         page.get_by_role("button", name="I agree — continue").wait_for()
+        consent = page.locator(".card").inner_text()
+        assert "Your answers are pseudonymous" in consent and "30 days" in consent, consent
+        assert "voluntary and anonymous" not in consent
         steps.shot(page, "consent")
         page.get_by_role("button", name="I agree — continue").click()
 
@@ -255,6 +263,13 @@ def test_a_person_takes_the_whole_survey(backend, db_url, stimuli, dist, browser
 
         rows = httpx.get(server.url + "/api/admin/ratings.json", headers=ADMIN).json()
         people = httpx.get(server.url + "/api/admin/participants.json", headers=ADMIN).json()
+        # paid: the admin erases the platform ids of the completed sessions
+        assert admin.locator("[data-testid=repeated] b").inner_text() == "0"
+        admin.once("dialog", lambda dialog: dialog.accept())
+        admin.get_by_role("button", name="Erase the platform ids of completed sessions").click()
+        admin.get_by_text("Erased the platform ids of 1 completed session(s).").wait_for()
+        steps.shot(admin, "admin-erased", full=True)
+        erased = httpx.get(server.url + "/api/admin/participants.json", headers=ADMIN).json()
     assert errors == []
     assert sorted(lose_laptop.lost + lose_phone.lost) == sorted(
         ["/api/participants", "/api/session/ratings", "/api/session/save"]
@@ -284,6 +299,10 @@ def test_a_person_takes_the_whole_survey(backend, db_url, stimuli, dist, browser
         person["platform_session"],
     ) == ("prolific", "5f1a2b3c4d5e6f7a8b9c0d1e", "S1", "X1")
     assert person["saves"] == 1 and person["resumes"] >= 2
+    assert person["platform_sessions"] == 1
+    assert [
+        (e["platform"], e["platform_pid"], e["platform_study"], e["platform_session"]) for e in erased
+    ] == [("prolific", None, None, None)]
 
 
 def test_declining_consent_stores_nothing(backend, db_url, stimuli, dist, browser):
@@ -291,7 +310,14 @@ def test_declining_consent_stores_nothing(backend, db_url, stimuli, dist, browse
     with ServerProcess(db_url, stimuli) as server:
         page = watch_page(browser(viewport={"width": 1100, "height": 820}).new_page(), errors)
         page.goto(server.url + "/")
+        page.get_by_role("button", name="Start", exact=True).wait_for()
+        welcome = page.locator(".card").inner_text()
+        assert "Anonymous" in welcome and "seudonymous" not in welcome, welcome  # no platform id
+        assert "Anonymous study" in page.locator("#foot").inner_text()
         page.get_by_role("button", name="Start", exact=True).click()
+        page.get_by_role("button", name="I do not agree").wait_for()
+        consent = page.locator(".card").inner_text()
+        assert "voluntary and anonymous" in consent and "seudonymous" not in consent, consent
         page.get_by_role("button", name="I do not agree").click()
         page.get_by_text("Nothing has been stored").wait_for()
         if backend == "sqlite":

@@ -234,6 +234,9 @@ def test_a_version_1_database_is_upgraded_and_keeps_everything(db_url):
             ("POLD0000001", "joy", "control", 7)
         ]
         assert db.run(store.code_key) == bytes.fromhex("ab" * 32)
+        (person,) = db.run(store.participant_rows)
+        assert (person["platform_pid"], person["platform_sessions"]) == ("A1B2", 1)
+        assert rows[0]["play_to_rating_ms"] is None  # not measured by version 1
         # the old requests are still known (by their key now): sent again, they are not applied twice
         ledger = db.run(lambda tx: {r[0] for r in tx.all("SELECT request_id FROM requests")})
         assert ledger == {

@@ -71,6 +71,11 @@ PLATFORMS = {
     "prolific": ("PROLIFIC_PID", "STUDY_ID", "SESSION_ID"),
     "mturk": ("workerId", "hitId", "assignmentId"),
 }
+#: What the consent page calls a platform's participant id.
+PLATFORM_LABELS = {"prolific": "Prolific ID", "mturk": "MTurk Worker ID"}
+#: Platform ids are kept at most this many days after the session began (the consent page says
+#: so): Prolific approves a submission within 21 days, MTurk within 30 at the most.
+PLATFORM_ID_DAYS = 30
 
 
 class StimuliError(ValueError):
@@ -151,6 +156,7 @@ class Config:
     dist_dir: Path = field(default_factory=lambda: default_dist())
     max_body: int = MAX_BODY
     write_timeout: float = 10.0  # seconds an operation may wait to begin before it is refused (503)
+    platform_id_days: int = PLATFORM_ID_DAYS  # platform ids are erased this long after the session began
 
 
 def default_dist() -> Path:

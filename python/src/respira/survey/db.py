@@ -56,6 +56,7 @@ SCHEMA = (
         platform_pid TEXT,
         platform_study TEXT,
         platform_session TEXT,
+        platform_sessions INTEGER,
         started_ms BIGINT NOT NULL,
         completed_ms BIGINT,
         completion_code TEXT,
@@ -101,8 +102,16 @@ def _migrate_1(tx: Tx) -> None:
     """Schema 1 → 2: the ledger keeps each request's answer and fingerprint, and the hash of its
     id instead of the id (rows of version 1 have neither answer nor fingerprint: sent again,
     they are refused as replays, as version 1 did); ratings keep the server's play-to-rating
-    time (empty for those of version 1)."""
+    time (empty for those of version 1); participants how many sessions their platform id
+    started."""
     from .codes import request_key
+
+    tx.execute("ALTER TABLE participants ADD COLUMN platform_sessions INTEGER")
+    tx.execute(
+        "UPDATE participants SET platform_sessions = (SELECT COUNT(*) FROM participants q "
+        "WHERE q.platform = participants.platform AND q.platform_pid = participants.platform_pid) "
+        "WHERE platform_pid IS NOT NULL"
+    )
 
     tx.execute("ALTER TABLE ratings ADD COLUMN play_to_rating_ms BIGINT CHECK (play_to_rating_ms >= 0)")
     tx.execute("ALTER TABLE requests ADD COLUMN fingerprint TEXT")
@@ -200,6 +209,12 @@ class Tx:
 
     def all(self, sql: str, params: Sequence[Any] = ()) -> list[tuple]:
         return list(self._conn.execute(self._sql(sql), tuple(params)).fetchall())
+
+    def lock_name(self, name: str) -> None:
+        """Hold a lock on ``name`` until the end of the transaction (PostgreSQL: an advisory
+        lock; SQLite's single writer needs nothing)."""
+        if self.dialect == "postgresql":
+            self._conn.execute("SELECT pg_advisory_xact_lock(hashtextextended(%s, 0))", (name,))
 
     def lock(self, sql: str, params: Sequence[Any] = ()) -> tuple | None:
         """``one`` for a SELECT whose rows must stay locked until the end of the transaction

@@ -11,6 +11,7 @@ logged: no IP address, no user agent, no access log; requests are not logged at 
 
 from __future__ import annotations
 
+import asyncio
 import csv
 import hmac
 import io
@@ -34,6 +35,7 @@ from .config import (
     DEMOGRAPHICS,
     MAX_RESPONSE_TIME_MS,
     N_TRIALS,
+    PLATFORM_LABELS,
     PLATFORMS,
     RATING_HIGH,
     RATING_LOW,
@@ -238,6 +240,8 @@ class Survey:
                 for name, (question, options) in DEMOGRAPHICS.items()
             ],
             "platforms": {name: list(params) for name, params in PLATFORMS.items()},
+            "platform_labels": dict(PLATFORM_LABELS),
+            "platform_id_days": self.config.platform_id_days,
         }
         if self.config.consent_html:
             study["consent_html"] = self.config.consent_html
@@ -395,7 +399,18 @@ class Survey:
 
     async def admin_progress(self, request: Request) -> Response:
         self.admin(request)
-        return SafeJSONResponse(await self.read(store.progress))
+        progress = await self.read(store.progress)
+        return SafeJSONResponse({**progress, "platform_id_days": self.config.platform_id_days})
+
+    async def admin_forget(self, request: Request) -> Response:
+        """Erase the platform ids of the completed sessions (after paying them)."""
+        self.admin(request)
+        erased = await self.write(store.forget_platform_ids, now_ms, None, True)
+        return SafeJSONResponse({"erased": erased})
+
+    async def forget_old_platform_ids(self) -> int:
+        """Erase the platform ids of sessions that began more than ``platform_id_days`` ago."""
+        return await self.write(store.forget_platform_ids, now_ms, self.config.platform_id_days)
 
     async def admin_export(self, request: Request) -> Response:
         self.admin(request)
@@ -613,9 +628,21 @@ def create_app(config: Config) -> Guard:
     @asynccontextmanager
     async def lifespan(app: Starlette):
         survey.open()
+        await survey.forget_old_platform_ids()
+
+        async def every_hour() -> None:
+            while True:
+                await asyncio.sleep(3600)
+                try:
+                    await survey.forget_old_platform_ids()
+                except (DatabaseError, DatabaseBusy):  # the next hour, then
+                    pass
+
+        chore = asyncio.create_task(every_hour())
         try:
             yield
         finally:
+            chore.cancel()
             survey.close()
 
     dist = config.dist_dir
@@ -632,6 +659,7 @@ def create_app(config: Config) -> Guard:
         Route("/api/session/ratings", survey.rate, methods=["POST"]),
         Route("/api/session/complete", survey.complete, methods=["POST"]),
         Route("/api/admin/progress", survey.admin_progress),
+        Route("/api/admin/forget-platform-ids", survey.admin_forget, methods=["POST"]),
         Route("/api/admin/{table:str}.{fmt:str}", survey.admin_export),
         Route("/stimuli/{key:str}.mp4", survey.video),
         Mount("/assets", app=StaticFiles(directory=dist / "assets", check_dir=False), name="assets"),

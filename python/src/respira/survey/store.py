@@ -62,6 +62,7 @@ PARTICIPANT_COLUMNS = (
     "platform_pid",
     "platform_study",
     "platform_session",
+    "platform_sessions",
     "completion_code",
 )
 
@@ -202,10 +203,18 @@ def create_participant(
     now = clock()
     _claim(tx, claim, pseudonym, "start", now)
     platform = platform or {}
+    sessions = None
+    if platform.get("pid") is not None:  # how many sessions this platform id started, this one too
+        tx.lock_name(f"respira-platform:{platform['platform']}:{platform['pid']}")
+        same = "platform = ? AND platform_pid = ?"
+        ids = (platform["platform"], platform["pid"])
+        sessions = tx.one(f"SELECT COUNT(*) FROM participants WHERE {same}", ids)[0] + 1
+        if sessions > 1:
+            tx.execute(f"UPDATE participants SET platform_sessions = ? WHERE {same}", (sessions, *ids))
     tx.execute(
         "INSERT INTO participants (id, code_hash, age, gender, education, region, platform, "
-        "platform_pid, platform_study, platform_session, started_ms) "
-        "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        "platform_pid, platform_study, platform_session, platform_sessions, started_ms) "
+        "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
         (
             pseudonym,
             code_hash,
@@ -217,6 +226,7 @@ def create_participant(
             platform.get("pid"),
             platform.get("study"),
             platform.get("session"),
+            sessions,
             now,
         ),
     )
@@ -411,11 +421,37 @@ def complete(tx: Tx, clock: Clock, claim: Claim, code_hash: str) -> dict[str, An
 
 
 # ----- the researcher's view ------------------------------------------------------------------
+def forget_platform_ids(
+    tx: Tx, clock: Clock, older_than_days: int | None = None, completed: bool = False
+) -> int:
+    """Erase the platform ids (``platform_pid``, ``_study``, ``_session``; the platform's name
+    and the repeat count stay) of the sessions that completed (``completed``: after payment) or
+    started more than ``older_than_days`` days ago; how many were erased."""
+    where = []
+    params: list[Any] = []
+    if completed:
+        where.append("completed_ms IS NOT NULL")
+    if older_than_days is not None:
+        where.append("started_ms < ?")
+        params.append(clock() - older_than_days * 24 * 3600 * 1000)
+    if not where:
+        return 0
+    return tx.execute(
+        "UPDATE participants SET platform_pid = NULL, platform_study = NULL, platform_session = NULL "
+        f"WHERE (platform_pid IS NOT NULL OR platform_study IS NOT NULL OR platform_session IS NOT NULL) "
+        f"AND ({' OR '.join(where)})",
+        params,
+    )
+
+
 def progress(tx: Tx) -> dict[str, Any]:
-    started, completed, saved, resumed = tx.one(
+    started, completed, saved, resumed, repeated = tx.one(
         "SELECT COUNT(*), COUNT(completed_ms), "
         "COALESCE(SUM(CASE WHEN saves > 0 THEN 1 ELSE 0 END), 0), "
-        "COALESCE(SUM(CASE WHEN resumes > 0 THEN 1 ELSE 0 END), 0) FROM participants"
+        "COALESCE(SUM(CASE WHEN resumes > 0 THEN 1 ELSE 0 END), 0), "
+        # an id with n sessions: n rows of 1/n, so the sum counts ids (erased ones too)
+        "COALESCE(SUM(CASE WHEN platform_sessions > 1 THEN 1.0 / platform_sessions ELSE 0 END), 0) "
+        "FROM participants"
     )
     durations = sorted(
         r[0]
@@ -446,6 +482,7 @@ def progress(tx: Tx) -> dict[str, Any]:
             "in_progress": started - completed,
             "saved": saved,
             "resumed": resumed,
+            "repeated_platform_ids": round(float(repeated)),
         },
         "ratings": {"total": total, "expected_per_participant": N_TRIALS, "last_rated_at": iso(last)},
         "median_duration_s": None if median is None else round(median / 1000, 1),
@@ -468,7 +505,8 @@ def participant_rows(tx: Tx) -> list[dict[str, Any]]:
     rows = tx.all(
         "SELECT p.id, p.started_ms, p.completed_ms, p.age, p.gender, p.education, p.region, "
         "(SELECT COUNT(*) FROM ratings r WHERE r.participant = p.id), p.saves, p.resumes, "
-        "p.platform, p.platform_pid, p.platform_study, p.platform_session, p.completion_code "
+        "p.platform, p.platform_pid, p.platform_study, p.platform_session, p.platform_sessions, "
+        "p.completion_code "
         "FROM participants p ORDER BY p.started_ms, p.id"
     )
     out = []
@@ -487,6 +525,7 @@ def participant_rows(tx: Tx) -> list[dict[str, Any]]:
         ppid,
         pstudy,
         psession,
+        psessions,
         ccode,
     ) in rows:
         duration = None if completed is None else round((completed - started) / 1000, 1)
@@ -510,6 +549,7 @@ def participant_rows(tx: Tx) -> list[dict[str, Any]]:
                         ppid,
                         pstudy,
                         psession,
+                        psessions,
                         ccode,
                     ),
                     strict=True,
