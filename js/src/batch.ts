@@ -1083,7 +1083,7 @@ const A_PEAK = 3;
 const A_PAUSE = 4; // the post-inspiratory pause (s)
 const A_HALF_INV_ANCHOR = 5; // 1 / (2τa)
 const A_KNOT = 6; // the first four inner knots (2 past the last one: never reached)
-const A_HALF_PI = 10;
+const A_HALF_PI = 10; // π/2 (as a constant, V8 would materialise it again for every breather)
 const ARGS = 11;
 /**
  * The kernels take the breathers this many at a time: V8 then optimises them as functions
@@ -1103,14 +1103,15 @@ function argsOf(shape: Shape): Float64Array {
 }
 
 /*
- * The kernels: `Run.volume` of breathers 0…n−1 at `args[A_TIME]`, times `args[A_CHEST]` and
- * `args[A_BELLY]` into `out[2i]`, `out[2i + 1]`. {@link piecewise}, {@link sine} and
+ * The kernels: `Run.volume` of breathers from…to−1 at `args[A_TIME]`, times `args[A_CHEST]` and
+ * `args[A_BELLY]` into `out[2i]`, `out[2i + 1]` (or into `out[i]`: {@link evaluate}, stride 1). {@link piecewise}, {@link sine} and
  * {@link spline} are the per-frame path (weights, one balance for all, up to four inner knots),
  * one function per kind, so that each loop does only its kind's work; {@link evaluate} does the
  * rest (the volume, per-breather balances, more knots).
  *
- * Written for V8's optimiser (each point measured with bench/bench_js.mjs): typed arrays only,
- * no calls but `Math.abs` and the inlined {@link sinHalf}, no division (products by the
+ * Written for V8's optimiser (each point measured, see js/README.md): typed arrays only,
+ * no calls but `Math.abs` and the inlined {@link sinOf} (its coefficients read into variables
+ * before the loop), no division (products by the
  * reciprocals of the period, per breather, and of the knot intervals, in the table's
  * coefficients), numbers read from a Float64Array before the loop (passed as arguments, V8
  * would check and unbox them again for every breather), and no branch whose outcome varies from
