@@ -37,9 +37,19 @@ ADMIN = bearer(ADMIN_TOKEN)
 class ServerProcess:
     """``python -m respira.survey serve`` on 127.0.0.1, its stderr collected in ``self.log``."""
 
-    def __init__(self, db_url: str, stimuli: Path, port: int = 0, extra: tuple[str, ...] = ()):
+    def __init__(
+        self,
+        db_url: str,
+        stimuli: Path,
+        port: int = 0,
+        extra: tuple[str, ...] = (),
+        nofile: int | None = None,
+        env: dict[str, str] | None = None,
+    ):
         self.db_url, self.stimuli, self.extra = db_url, stimuli, extra
         self.port = port
+        self.nofile = nofile  # the soft limit of file descriptors the server starts with
+        self.env = env or {}
         self.log: list[str] = []
         self.proc: subprocess.Popen | None = None
 
@@ -48,8 +58,17 @@ class ServerProcess:
         return f"http://127.0.0.1:{self.port}"
 
     def start(self, timeout: float = 30) -> ServerProcess:
-        env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+        env = {**os.environ, "PYTHONUNBUFFERED": "1", **self.env}
         env.pop("RESPIRA_ADMIN_TOKEN", None)
+        nofile = self.nofile
+
+        def limit() -> None:
+            if nofile is not None:
+                import resource
+
+                hard = resource.getrlimit(resource.RLIMIT_NOFILE)[1]
+                resource.setrlimit(resource.RLIMIT_NOFILE, (nofile, hard))
+
         self.proc = subprocess.Popen(
             [
                 sys.executable,
@@ -73,6 +92,7 @@ class ServerProcess:
             stderr=subprocess.STDOUT,
             text=True,
             env=env,
+            preexec_fn=limit if nofile is not None else None,
         )
         ready = threading.Event()
 
@@ -91,6 +111,26 @@ class ServerProcess:
                 self.stop()
                 raise RuntimeError("the survey server did not start:\n" + "".join(self.log))
         return self
+
+    @property
+    def pid(self) -> int:
+        assert self.proc is not None
+        return self.proc.pid
+
+    def rss_mb(self) -> float:
+        """The server's resident memory, MB."""
+        for line in Path(f"/proc/{self.pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+        raise AssertionError("no VmRSS")
+
+    def open_files_limit(self) -> tuple[int, int]:
+        """The server's (soft, hard) limit of open files."""
+        for line in Path(f"/proc/{self.pid}/limits").read_text().splitlines():
+            if line.startswith("Max open files"):
+                soft, hard = line.split()[3:5]
+                return int(soft), int(hard)
+        raise AssertionError("no limit")
 
     def kill(self) -> None:
         """SIGKILL: no shutdown of any kind."""

@@ -75,3 +75,220 @@ def test_lone_surrogates_get_4xx_and_log_nothing(server):
             n += 1
     assert n > 30
     quiet(server)
+
+
+# ----- point 1: connections, head size, read times --------------------------------------------------
+def own_descriptors(unavailable, n: int) -> None:
+    """This test process may open ``n`` sockets (raise the soft limit up to the hard one)."""
+    import resource
+
+    soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+    want = n + 200
+    if soft < want:
+        if hard != resource.RLIM_INFINITY and hard < want:
+            unavailable(f"the test needs {want} file descriptors; the hard limit is {hard}")
+        resource.setrlimit(resource.RLIMIT_NOFILE, (want, hard))
+
+
+def participant_goes_through(base: str) -> None:
+    """A participant starts and plays a video, each answer within 5 s."""
+    with httpx.Client(base_url=base, timeout=5) as client:
+        r = client.post("/api/participants", json=start_body())
+        assert r.status_code == 201, r.text
+        code = r.json()["resume_code"]
+        r = client.post("/api/session/play", headers=bearer(code), json={"request_id": rid(), "position": 1})
+        assert r.status_code == 201, r.text
+
+
+def test_idle_connections_do_not_lock_participants_out(db_url, stimuli, dist, unavailable):
+    """1,100 idle connections opened at once against a server started with the common soft
+    limit of 1,024 descriptors (the issue's lock-out): the server raises its limit as far as the
+    OS allows, holds at most --max-connections (1000) and closes the longest idle ones for new
+    ones; a participant goes through at once."""
+    own_descriptors(unavailable, 1100)
+    with ServerProcess(db_url, stimuli, nofile=1024) as server:
+        soft, hard = server.open_files_limit()
+        assert soft == hard or soft >= 4096, (soft, hard)
+        idle = []
+        try:
+            for _ in range(1100):
+                idle.append(socket.create_connection(("127.0.0.1", server.port), timeout=5))
+            # at once (not after the 10 s read timeout) the server has closed the 100 it has no room for
+            evicted = closed_by_server(idle, at_least=100, within=3)
+            participant_goes_through(server.url)
+            print(
+                f"\n1100 idle connections: descriptor limit {soft}/{hard}; "
+                f"{evicted} closed at once, participant served"
+            )
+        finally:
+            for sock in idle:
+                sock.close()
+        participant_goes_through(server.url)
+    quiet(server)
+
+
+def closed_by_server(socks: list[socket.socket], at_least: int, within: float) -> int:
+    """How many of ``socks`` the server closed, waiting up to ``within`` s for ``at_least``."""
+    import selectors
+    import time
+
+    sel = selectors.DefaultSelector()  # epoll: more than 1024 descriptors
+    for sock in socks:
+        sel.register(sock, selectors.EVENT_READ)
+    closed = set()
+    deadline = time.monotonic() + within
+    while len(closed) < at_least and time.monotonic() < deadline:
+        for key, _ in sel.select(timeout=0.1):
+            sel.unregister(key.fileobj)
+            closed.add(key.fileobj)
+    sel.close()
+    assert len(closed) >= at_least, f"{len(closed)} closed within {within} s"
+    for sock in closed:
+        assert sock.recv(1) == b""  # closed without a word
+    return len(closed)
+
+
+def head(size: int, end: bool) -> bytes:
+    start = b"POST /api/participants HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Padding: "
+    return start + b"a" * (size - len(start)) + (b"\r\n\r\n" if end else b"")
+
+
+def assert_json_answer(answer: bytes, status: int, error: str) -> dict:
+    got, headers, body = parse(answer)
+    assert got == status, answer[:300]
+    assert headers["content-type"] == "application/json"
+    assert (
+        headers["x-content-type-options"] == "nosniff" and "default-src" in headers["content-security-policy"]
+    )
+    assert headers["connection"] == "close" and headers["cache-control"] == "no-store"
+    data = json.loads(body)
+    assert data["error"] == error and data["message"], data
+    return data
+
+
+def test_an_oversized_head_is_refused_at_16_kib(server):
+    # unfinished: the server stops reading after 16 KiB and answers
+    assert_json_answer(raw(server.port, head(17 * 1024, end=False)), 431, "head_too_large")
+    # finished, in one piece
+    assert_json_answer(raw(server.port, head(20 * 1024, end=True)), 431, "head_too_large")
+    # 16 KiB less a little is fine
+    ok = raw(
+        server.port, head(15 * 1024, end=True).replace(b"HTTP/1.1\r\n", b"HTTP/1.1\r\nConnection: close\r\n")
+    )
+    assert parse(ok)[0] == 415  # (the head was read; the body is not JSON)
+    quiet(server)
+
+
+def test_eight_50_mb_heads_cost_no_memory(server):
+    """The issue's eight unfinished 50 MB headers took the server from 121 MB to 597 MB: now
+    each is cut off after 16 KiB, and the server's memory does not move."""
+    import threading
+
+    before = server.rss_mb()
+    sent: list[int] = []
+
+    def flood() -> None:
+        n = 0
+        with socket.create_connection(("127.0.0.1", server.port), timeout=10) as sock:
+            sock.sendall(head(100, end=False))
+            chunk = b"a" * 65536
+            try:
+                while n < 50 * 1024 * 1024:
+                    sock.sendall(chunk)
+                    n += len(chunk)
+            except (BrokenPipeError, ConnectionResetError, TimeoutError):
+                pass
+        sent.append(n)
+
+    threads = [threading.Thread(target=flood) for _ in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(60)
+    after = server.rss_mb()
+    assert len(sent) == 8 and max(sent) < 8 * 1024 * 1024, sent  # cut off, long before 50 MB
+    assert after - before < 30, (before, after)
+    print(
+        f"\n8 × 50 MB heads: cut off after {max(sent) // 1024} KiB at most; RSS {before:.0f} → {after:.0f} MB"
+    )
+    participant_goes_through(server.url)
+    quiet(server)
+
+
+@pytest.fixture
+def strict(db_url, stimuli, dist):
+    """A server that waits at most 2 s for a request's head, and 2 s more for its body."""
+    with ServerProcess(db_url, stimuli, extra=("--read-timeout", "2")) as srv:
+        yield srv
+
+
+def trickle(port: int, data: bytes, every: float) -> tuple[bytes, float]:
+    """Send ``data`` a byte every ``every`` seconds until the server answers or closes; (what it
+    sent back, seconds until then)."""
+    import select
+    import time
+
+    t0 = time.monotonic()
+    with socket.create_connection(("127.0.0.1", port), timeout=30) as sock:
+        for i in range(len(data)):
+            try:
+                sock.sendall(data[i : i + 1])
+            except (BrokenPipeError, ConnectionResetError):
+                break
+            readable, _, _ = select.select([sock], [], [], every)
+            if readable:
+                break
+        chunks = []
+        while True:
+            try:
+                chunk = sock.recv(65536)
+            except ConnectionResetError:
+                break
+            if not chunk:
+                break
+            chunks.append(chunk)
+    return b"".join(chunks), time.monotonic() - t0
+
+
+def test_a_trickled_head_or_body_is_answered_408(strict):
+    request = b"POST /api/participants HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+    answer, took = trickle(strict.port, request + b"X-Slow: " + b"a" * 100, every=0.5)
+    assert_json_answer(answer, 408, "request_timeout")
+    assert took < 5, took  # 2 s allowed, not "without end"
+    print(f"\ntrickled head: 408 after {took:.1f} s", end="")
+    body = json.dumps(start_body()).encode()
+    head_ = request + f"Content-Length: {len(body)}\r\n\r\n".encode()
+    with socket.create_connection(("127.0.0.1", strict.port), timeout=30) as sock:
+        sock.sendall(head_)
+        answer, took = trickle_on(sock, body, every=0.5)
+    assert_json_answer(answer, 408, "request_timeout")
+    assert took < 5, took
+    print(f"; trickled body: 408 after {took:.1f} s")
+    # an idle connection is closed without a word
+    with socket.create_connection(("127.0.0.1", strict.port), timeout=30) as sock:
+        assert sock.recv(100) == b""
+    quiet(strict)
+
+
+def trickle_on(sock: socket.socket, data: bytes, every: float) -> tuple[bytes, float]:
+    import select
+    import time
+
+    t0 = time.monotonic()
+    for i in range(len(data)):
+        try:
+            sock.sendall(data[i : i + 1])
+        except (BrokenPipeError, ConnectionResetError):
+            break
+        if select.select([sock], [], [], every)[0]:
+            break
+    chunks = []
+    while True:
+        try:
+            chunk = sock.recv(65536)
+        except ConnectionResetError:
+            break
+        if not chunk:
+            break
+        chunks.append(chunk)
+    return b"".join(chunks), time.monotonic() - t0

@@ -3,6 +3,8 @@ extra).
 
     respira study serve [--db URL] [--stimuli DIR] [--host H] [--port P] [--admin-token T]
                         [--completion-url URL] [--consent FILE] [--dist DIR]
+                        [--allowed-host NAME]... [--max-connections N] [--read-timeout S]
+                        [--platform-id-days D]
     respira study export [--db URL | --stimuli DIR] [--table ratings|participants]
                          [--format csv|json] [-o FILE]
     respira study placeholders DIR [--seconds S]
@@ -17,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import secrets
 import socket
 import sys
@@ -54,6 +57,32 @@ def register_study(sub: argparse._SubParsersAction) -> None:
     serve.add_argument(
         "--dist", type=Path, default=None, help="the built front end (default: the packaged one)"
     )
+    serve.add_argument(
+        "--allowed-host",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="a host name participants reach the server by (the Host header), e.g. survey.example.org; "
+        "repeatable (default: the --host address, and localhost on loopback)",
+    )
+    serve.add_argument(
+        "--max-connections",
+        type=_whole(16, 100_000),
+        default=1000,
+        help="connections held at once; beyond it the longest idle one is closed (default: 1000)",
+    )
+    serve.add_argument(
+        "--read-timeout",
+        type=_seconds(0.5, 300),
+        default=10.0,
+        help="seconds a client has for a request's head, and again for its body (default: 10)",
+    )
+    serve.add_argument(
+        "--platform-id-days",
+        type=_whole(1, 365),
+        default=30,
+        help="days after a session began when its Prolific/MTurk ids are erased (default: 30)",
+    )
     export = command(
         sub,
         "export",
@@ -77,11 +106,59 @@ def register_study(sub: argparse._SubParsersAction) -> None:
     ph.add_argument("--seconds", type=float, default=3.0, help="length of each video (default: 3)")
 
 
-def run_serve(args: argparse.Namespace) -> int:
-    import uvicorn
+def _whole(lo: int, hi: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"{value} is not from {lo} to {hi}")
+        return value
 
+    return parse
+
+
+def _seconds(lo: float, hi: float):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"{value:g} is not from {lo:g} to {hi:g} seconds")
+        return value
+
+    return parse
+
+
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+HOST_NAME = re.compile(r"[a-z0-9]([a-z0-9-]*[a-z0-9])?(\.[a-z0-9]([a-z0-9-]*[a-z0-9])?)*")
+IPV6 = re.compile(r"[0-9a-f:.]*:[0-9a-f:.]*")
+
+
+def allowed_hosts(host: str, given: list[str]) -> tuple[str, ...]:
+    """The Host header's names to answer for: those given, else the address listened on (and
+    the loopback names on loopback); CliError for a wildcard address without any."""
+    names = [n.strip().lower().strip("[]") for n in given]
+    bad = [n for n in names if not (HOST_NAME.fullmatch(n) or IPV6.fullmatch(n))]
+    if bad:
+        raise CliError(f"--allowed-host {bad[0]!r} is not a host name (like survey.example.org)")
+    if names:
+        return tuple(dict.fromkeys(names))
+    if host in ("0.0.0.0", "::", ""):
+        raise CliError(
+            f"--host {host or '0.0.0.0'} answers on every address: name the host participants use "
+            "with --allowed-host (e.g. --allowed-host survey.example.org)"
+        )
+    loopback = host in LOOPBACK or host.startswith("127.")
+    return tuple(dict.fromkeys([host.lower(), *(LOOPBACK if loopback else ())]))
+
+
+def run_serve(args: argparse.Namespace) -> int:
     from ..survey.config import Config, StimuliError, default_db_url, default_dist
     from ..survey.db import DatabaseError
+    from ..survey.http import Limits, effective_limits, serve, warn
     from ..survey.server import create_app
 
     token = args.admin_token or os.environ.get("RESPIRA_ADMIN_TOKEN")
@@ -98,6 +175,9 @@ def run_serve(args: argparse.Namespace) -> int:
             consent = args.consent.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as error:
             raise CliError(f"--consent {args.consent}: {getattr(error, 'strerror', None) or error}") from None
+    limits, warning = effective_limits(
+        Limits(max_connections=args.max_connections, read_timeout=args.read_timeout)
+    )
     config = Config(
         db_url=args.db or default_db_url(args.stimuli),
         stimuli_dir=args.stimuli,
@@ -105,6 +185,10 @@ def run_serve(args: argparse.Namespace) -> int:
         completion_url=args.completion_url,
         consent_html=consent,
         dist_dir=args.dist or default_dist(),
+        read_timeout=limits.read_timeout,
+        allowed_hosts=allowed_hosts(args.host, args.allowed_host),
+        platform_id_days=args.platform_id_days,
+        drain_grace=limits.drain,
     )
     try:
         app = create_app(config)
@@ -140,20 +224,11 @@ def run_serve(args: argparse.Namespace) -> int:
             file=sys.stderr,
             flush=True,
         )
+    if warning:
+        warn(warning)
     # No access log and no proxy headers: the server never sees or writes who a client is.
-    server = uvicorn.Server(
-        uvicorn.Config(
-            app,
-            log_level="warning",
-            access_log=False,
-            server_header=False,
-            proxy_headers=False,
-            lifespan="on",
-            timeout_graceful_shutdown=5,
-        )
-    )
     try:
-        server.run(sockets=[sock])
+        serve(app, sock, limits)
     finally:
         app.survey.close()
     return 0

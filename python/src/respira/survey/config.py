@@ -157,6 +157,10 @@ class Config:
     max_body: int = MAX_BODY
     write_timeout: float = 10.0  # seconds an operation may wait to begin before it is refused (503)
     platform_id_days: int = PLATFORM_ID_DAYS  # platform ids are erased this long after the session began
+    read_timeout: float = 10.0  # seconds for a request's head, and again for its body (408)
+    #: the Host header's names this server answers for (DNS rebinding: anything else is 421)
+    allowed_hosts: tuple[str, ...] = ("127.0.0.1", "localhost", "::1")
+    drain_grace: float = 3.0  # seconds a write may still begin once shutdown has begun
 
 
 def default_dist() -> Path:

@@ -34,7 +34,7 @@ import queue
 import re
 import sqlite3
 import threading
-from collections.abc import Awaitable, Callable, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 from urllib.parse import urlsplit
@@ -161,26 +161,19 @@ def _deliver(
 
 
 async def settle(
-    future: concurrent.futures.Future, timeout: float | None = None, interrupt: Awaitable | None = None
+    future: concurrent.futures.Future, timeout: float | None = None, interrupt: asyncio.Future | None = None
 ) -> Any:
     """The outcome of an operation submitted as ``future``. If it has not begun within ``timeout``
-    seconds (or when ``interrupt`` completes), it is dropped and DatabaseBusy is raised; once it
-    has begun it is waited for to its end. If the caller is cancelled, an operation that has
-    not begun is dropped too."""
+    seconds (or when the future ``interrupt`` is done: shutdown), it is dropped and DatabaseBusy
+    is raised; once it has begun it is waited for to its end. If the caller is cancelled, an
+    operation that has not begun is dropped too."""
     wrapped = asyncio.wrap_future(future)
-    waiting: set[Any] = {wrapped}
-    stop = None
-    if interrupt is not None:
-        stop = asyncio.ensure_future(interrupt)
-        waiting.add(stop)
+    waiting: set[Any] = {wrapped} if interrupt is None else {wrapped, interrupt}
     try:
         done, _ = await asyncio.wait(waiting, timeout=timeout, return_when=asyncio.FIRST_COMPLETED)
     except asyncio.CancelledError:
         future.cancel()
         raise
-    finally:
-        if stop is not None and not stop.done():
-            stop.cancel()
     if wrapped not in done and future.cancel():
         raise DatabaseBusy("the database could not take this request in time; nothing was stored")
     return await asyncio.shield(wrapped)
@@ -242,12 +235,12 @@ class Database:
         raise NotImplementedError
 
     async def write(
-        self, op: Op, *args: Any, timeout: float | None = None, interrupt: Awaitable | None = None
+        self, op: Op, *args: Any, timeout: float | None = None, interrupt: asyncio.Future | None = None
     ) -> Any:
         return await settle(self.submit_write(op, args), timeout, interrupt)
 
     async def read(
-        self, op: Op, *args: Any, timeout: float | None = None, interrupt: Awaitable | None = None
+        self, op: Op, *args: Any, timeout: float | None = None, interrupt: asyncio.Future | None = None
     ) -> Any:
         return await settle(self.submit_read(op, args), timeout, interrupt)
 

@@ -158,8 +158,12 @@ def _bearer(request: Request, what: str) -> str | None:
 class Survey:
     """The server's state: configuration, database, stimuli and the resume-code key."""
 
+    SHUTTING_DOWN = "the server is shutting down; send the request again (it is applied once)"
+
     def __init__(self, config: Config):
         self.config = config
+        self._drain_began: asyncio.Future | None = None  # done when shutdown begins
+        self._drain_over: asyncio.Future | None = None  # done drain_grace seconds later
         self.stimuli = load_stimuli(config.stimuli_dir)
         self.by_key = {s.key: s for s in self.stimuli.values()}
         self.min_watch = {k: s.min_watch_ms for k, s in self.stimuli.items()}
@@ -178,17 +182,55 @@ class Survey:
             self.db.close()
             self.db = None
 
+    # -- shutdown: stop waiting for bodies, let writes that have begun finish --
+    def _futures(self) -> tuple[asyncio.Future, asyncio.Future]:
+        if self._drain_began is None:
+            loop = asyncio.get_running_loop()
+            self._drain_began, self._drain_over = loop.create_future(), loop.create_future()
+        return self._drain_began, self._drain_over
+
+    def begin_drain(self) -> None:
+        """Shutdown begins: new requests get 503 shutting_down, bodies are not waited for, a
+        write that has not begun within ``drain_grace`` seconds is dropped (503)."""
+        began, over = self._futures()
+        if not began.done():
+            began.set_result(None)
+            asyncio.get_running_loop().call_later(
+                self.config.drain_grace, lambda: over.done() or over.set_result(None)
+            )
+
+    @property
+    def draining(self) -> bool:
+        return self._drain_began is not None and self._drain_began.done()
+
+    def drain_began(self) -> asyncio.Future:
+        return self._futures()[0]
+
     async def write(self, op, *args: Any) -> Any:
         """Run a mutating operation: its committed result — or, for a request applied before
         (sent again after a lost answer), the result it had then; DatabaseBusy (503) if it
-        could not begin within the write timeout (then it was not applied)."""
+        could not begin within the write timeout (then it was not applied), 503 shutting_down
+        if shutdown left it no time to begin."""
         try:
-            return await self.db.write(op, *args, timeout=self.config.write_timeout)
+            return await self.db.write(
+                op, *args, timeout=self.config.write_timeout, interrupt=self._futures()[1]
+            )
         except store.Replayed as replayed:
             return replayed.answer
+        except DatabaseBusy:
+            if self.draining:
+                raise Refusal(503, "shutting_down", self.SHUTTING_DOWN) from None
+            raise
 
     async def read(self, op, *args: Any) -> Any:
-        return await self.db.read(op, *args, timeout=self.config.write_timeout)
+        try:
+            return await self.db.read(
+                op, *args, timeout=self.config.write_timeout, interrupt=self._futures()[1]
+            )
+        except DatabaseBusy:
+            if self.draining:
+                raise Refusal(503, "shutting_down", self.SHUTTING_DOWN) from None
+            raise
 
     # -- helpers --
     def code_hash(self, request: Request) -> str:
@@ -351,7 +393,9 @@ class Survey:
         return SafeJSONResponse(answer, status_code=201)
 
     async def rate(self, request: Request) -> Response:
-        arrived = now_ms()  # the rating's time, for "has the video had time to play"
+        # the rating's time, for "has the video had time to play": when its head arrived (the
+        # HTTP layer notes it), else now
+        arrived = request.scope.get("respira.arrived_ms") or now_ms()
         code_hash = self.code_hash(request)
         body = await _json(request)
         request_id = _request_id(body)
@@ -498,7 +542,7 @@ async def _on_busy(request: Request, exc: Exception) -> Response:
     return response
 
 
-async def _on_crash(request: Request, exc: Exception) -> Response:  # noted by Guard._call
+async def _on_crash(request: Request, exc: Exception) -> Response:  # noted by Guard
     return _error(500, "internal", "the server failed on this request; nothing was stored")
 
 
@@ -537,13 +581,39 @@ SECURITY_HEADERS = [
 ]
 
 
-class Guard:
-    """ASGI middleware: refuses request bodies larger than ``max_body`` (413, read no further),
-    and adds the security headers (and ``Cache-Control: no-store`` to the API's answers)."""
+class _Stop(Exception):
+    """Reading a request's body ended early: ``why`` is ``timeout`` or ``shutdown``."""
 
-    def __init__(self, app: ASGIApp, max_body: int):
+    def __init__(self, why: str):
+        self.why = why
+
+
+def host_name(value: bytes) -> str:
+    """The host name of a Host header, lower case, without the port (IPv6 without brackets)."""
+    text = value.decode("latin-1").strip().lower()
+    if text.startswith("["):
+        return text[1 : text.find("]")] if "]" in text else text
+    return text.rsplit(":", 1)[0] if text.count(":") == 1 else text
+
+
+class Guard:
+    """ASGI middleware in front of the app, for every request:
+
+    * the ``Host`` header must name this server (``Config.allowed_hosts``): a page that DNS
+      rebinding points here is refused (421 ``unknown_host``);
+    * once shutdown has begun (``Survey.begin_drain``) a request is answered ``503
+      shutting_down`` and a body being read is not waited for;
+    * a request body larger than ``max_body`` is refused (413, read no further), one that does
+      not arrive whole within ``read_timeout`` seconds is answered 408;
+    * every answer gets the security headers (and ``Cache-Control: no-store`` on the API);
+    * a failure the app does not handle is noted once per place (``note_crash``), never a traceback.
+    """
+
+    def __init__(self, app: ASGIApp, max_body: int, read_timeout: float = 10.0, allowed_hosts=()):
         self.app = app
         self.max_body = max_body
+        self.read_timeout = read_timeout
+        self.allowed_hosts = frozenset(h.lower().strip("[]") for h in allowed_hosts)
         self.survey: Survey | None = None
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
@@ -551,9 +621,12 @@ class Guard:
             await self.app(scope, receive, send)
             return
         api = scope["path"].startswith("/api/")
+        started = False
 
         async def send_with_headers(message: Message) -> None:
+            nonlocal started
             if message["type"] == "http.response.start":
+                started = True
                 headers = list(message.get("headers", []))
                 names = {k.lower() for k, _ in headers}
                 headers += [h for h in SECURITY_HEADERS if h[0] not in names]
@@ -562,6 +635,37 @@ class Guard:
                 message = {**message, "headers": headers}
             await send(message)
 
+        try:
+            await self._handle(scope, receive, send_with_headers)
+        except asyncio.CancelledError:  # shutdown ran out of time with this request
+            if not started:
+                await self._refuse(scope, receive, send_with_headers, *self._shutting_down())
+        except Exception as error:  # noqa: BLE001 - answered already by _on_crash, or too late to
+            note_crash(error)
+
+    def _shutting_down(self) -> tuple[int, str, str, dict[str, str]]:
+        return 503, "shutting_down", Survey.SHUTTING_DOWN, {"retry-after": "2"}
+
+    async def _handle(self, scope: Scope, receive: Receive, send: Send) -> None:
+        hosts = [v for k, v in scope.get("headers", []) if k == b"host"]
+        if len(hosts) != 1:
+            await self._refuse(scope, receive, send, 400, "bad_host", "the request needs one Host header")
+            return
+        if self.allowed_hosts and host_name(hosts[0]) not in self.allowed_hosts:
+            await self._refuse(
+                scope,
+                receive,
+                send,
+                421,
+                "unknown_host",
+                f"this server does not answer for the host {_show(host_name(hosts[0]))} "
+                "(respira study serve --allowed-host)",
+            )
+            return
+        survey = self.survey
+        if survey is not None and survey.draining:
+            await self._refuse(scope, receive, send, *self._shutting_down())
+            return
         declared = None
         for name, value in scope.get("headers", []):
             if name == b"content-length":
@@ -570,21 +674,37 @@ class Guard:
                 except ValueError:
                     declared = -1
         if declared is not None and (declared < 0 or declared > self.max_body):
-            await self._too_large(scope, receive, send_with_headers, declared)
+            await self._too_large(scope, receive, send, declared)
             return
         if scope["method"] in ("GET", "HEAD", "OPTIONS") and declared in (None, 0):
-            await self._call(scope, receive, send_with_headers)
+            await self.app(scope, receive, send)
             return
-        # read the whole (small) body now, refusing it as soon as it grows too large
+        # read the whole (small) body now, refusing it as soon as it grows too large or too slow
         chunks, size = [], 0
+        deadline = asyncio.get_running_loop().time() + self.read_timeout
         while True:
-            message = await receive()
+            try:
+                message = await self._receive(receive, deadline)
+            except _Stop as stop:
+                if stop.why == "shutdown":
+                    await self._refuse(scope, receive, send, *self._shutting_down())
+                else:
+                    await self._refuse(
+                        scope,
+                        receive,
+                        send,
+                        408,
+                        "request_timeout",
+                        f"the request's body did not arrive within {self.read_timeout:g} s; "
+                        "nothing was stored",
+                    )
+                return
             if message["type"] == "http.disconnect":
                 return
             chunk = message.get("body", b"")
             size += len(chunk)
             if size > self.max_body:
-                await self._too_large(scope, receive, send_with_headers, size)
+                await self._too_large(scope, receive, send, size)
                 return
             chunks.append(chunk)
             if not message.get("more_body", False):
@@ -599,26 +719,41 @@ class Guard:
                 return {"type": "http.request", "body": body, "more_body": False}
             return await receive()
 
-        await self._call(scope, replay, send_with_headers)
+        await self.app(scope, replay, send)
 
-    async def _call(self, scope: Scope, receive: Receive, send: Send) -> None:
-        """The app; a failure it did not handle (a bug: the client got a 500 JSON answer from
-        ``_on_crash``) is noted once per place in one line, without anything of the request."""
-        try:
-            await self.app(scope, receive, send)
-        except Exception as error:  # noqa: BLE001
-            note_crash(error)
+    async def _receive(self, receive: Receive, deadline: float) -> Message:
+        """The next message of the request, or _Stop (too slow, or shutdown began)."""
+        survey = self.survey
+        stop = survey.drain_began() if survey is not None else None
+        got = asyncio.ensure_future(receive())
+        waiting = {got} if stop is None else {got, stop}
+        left = deadline - asyncio.get_running_loop().time()
+        done, _ = await asyncio.wait(waiting, timeout=max(left, 0), return_when=asyncio.FIRST_COMPLETED)
+        if got in done:
+            return got.result()
+        got.cancel()
+        raise _Stop("shutdown" if stop is not None and stop in done else "timeout")
+
+    async def _refuse(
+        self, scope: Scope, receive: Receive, send: Send, status: int, code: str, message: str, headers=None
+    ) -> None:
+        response = _error(status, code, message)
+        response.headers["connection"] = "close"
+        for k, v in (headers or {}).items():
+            response.headers[k] = v
+        await response(scope, receive, send)
 
     async def _too_large(self, scope: Scope, receive: Receive, send: Send, size: int) -> None:
         shown = "an invalid Content-Length" if size < 0 else f"{size} bytes"
-        response = _error(
+        await self._refuse(
+            scope,
+            receive,
+            send,
             413,
             "too_large",
             f"the request body ({shown}) is larger than the limit of "
             f"{self.max_body} bytes; nothing was read or stored",
         )
-        response.headers["connection"] = "close"
-        await response(scope, receive, send)
 
 
 def create_app(config: Config) -> Guard:
@@ -627,6 +762,7 @@ def create_app(config: Config) -> Guard:
 
     @asynccontextmanager
     async def lifespan(app: Starlette):
+        survey._drain_began = survey._drain_over = None  # made anew in this event loop
         survey.open()
         await survey.forget_old_platform_ids()
 
@@ -675,6 +811,6 @@ def create_app(config: Config) -> Guard:
             Exception: _on_crash,
         },
     )
-    guard = Guard(app, config.max_body)
+    guard = Guard(app, config.max_body, config.read_timeout, config.allowed_hosts)
     guard.survey = survey
     return guard
