@@ -16,7 +16,9 @@ connections and would measure itself rather than the server).
 from __future__ import annotations
 
 import asyncio
+import json
 import random
+import signal
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -38,6 +40,7 @@ class Ledger:
     events: Counter = field(default_factory=Counter)
     completed: set = field(default_factory=set)
     transport_errors: int = 0
+    server_errors: Counter = field(default_factory=Counter)  # "503 shutting_down", "500 not JSON", …
 
 
 @dataclass
@@ -71,16 +74,23 @@ class Participant:
                 async with self.client.request(
                     method, self.base + path, json=body, headers=headers
                 ) as response:
-                    reply = Reply(response.status, await response.json(content_type=None))
+                    status, text = response.status, await response.text()
             except (TimeoutError, aiohttp.ClientError, ConnectionError):
                 self.ledger.transport_errors += 1
                 await asyncio.sleep(0.1 + self.rng.random() * 0.2)
                 continue
-            if reply.status_code >= 500:
+            try:
+                answer = json.loads(text)
+            except ValueError:
+                answer = None
+            if status >= 500:
                 self.ledger.events["5xx"] += 1
+                error = answer.get("error") if isinstance(answer, dict) else "not JSON"
+                self.ledger.server_errors[f"{status} {error}"] += 1
                 await asyncio.sleep(0.2)
                 continue
-            return reply
+            assert isinstance(answer, dict), f"{method} {path}: {status} {text[:200]}"
+            return Reply(status, answer)
 
     async def reload(self) -> None:
         r = await self.call("GET", "/api/session", code=self.code)
@@ -293,4 +303,67 @@ def test_sigkill_in_the_middle(db_url, stimuli, dist):
     print(
         f"\nkilled after {len(before_kill)} acknowledged ratings; {ledger.transport_errors} requests "
         "sent again"
+    )
+
+
+async def slow_body(port: int) -> asyncio.StreamReader:
+    """A request whose body comes slowly (10 of its 100 bytes so far): the server is waiting."""
+    reader, writer = await asyncio.open_connection("127.0.0.1", port)
+    writer.write(
+        b"POST /api/participants HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+        b"Content-Length: 100\r\n\r\n" + b"{" * 10
+    )
+    await writer.drain()
+    reader.writer = writer  # kept open
+    return reader
+
+
+def test_sigterm_under_load(db_url, stimuli, dist):
+    """SIGTERM a third of the way through 80 participants, while a client trickles a body: every
+    request in flight is answered in JSON (its result, or 503 shutting_down, which the client
+    sends again), the trickler at once; the server stops within seconds and logs nothing; started
+    again, nothing acknowledged is lost and nothing is stored twice."""
+    from test_survey_hostile import parse
+
+    n = 80
+    server = ServerProcess(db_url, stimuli).start()
+    seen: dict = {}
+
+    async def terminator(ledger: Ledger) -> None:
+        while len(ledger.acked) < 28 * n // 3:
+            await asyncio.sleep(0.02)
+        trickler = await slow_body(server.port)
+        await asyncio.sleep(0.3)  # the server has the head and waits for the rest
+        t0 = time.monotonic()
+        server.proc.send_signal(signal.SIGTERM)
+        answer = await asyncio.wait_for(trickler.read(), 15)
+        seen["trickler"] = (parse(answer), time.monotonic() - t0)
+        trickler.writer.close()
+        seen["code"] = await asyncio.to_thread(server.proc.wait, 30)
+        seen["stopped_s"] = time.monotonic() - t0
+        seen["log"] = "".join(server.log)
+        seen["acked"] = len(ledger.acked)
+        server.log.clear()
+        await asyncio.to_thread(server.start)  # the same port, the same database
+
+    try:
+        ledger = asyncio.run(simulate(server, n, seed=3, during=terminator))
+    finally:
+        server.stop()
+    (status, headers, body), took = seen["trickler"]
+    assert status == 503 and json.loads(body)["error"] == "shutting_down", (status, body)
+    assert headers["content-type"] == "application/json" and headers["x-content-type-options"] == "nosniff"
+    assert took < 2, took  # not after uvicorn's grace period: at once
+    assert seen["code"] in (0, -signal.SIGTERM) and seen["stopped_s"] < 10, seen
+    assert seen["log"].startswith("respira study: survey on ") and len(seen["log"].splitlines()) == 1, seen[
+        "log"
+    ]
+    # every 5xx a participant met was a JSON 503 shutting_down (sent again, then applied once)
+    assert set(ledger.server_errors) <= {"503 shutting_down"}, ledger.server_errors
+    rows = stored_ratings(db_url)
+    check_exactly_once(rows, ledger, n)
+    assert len(stored_participants(db_url)) == n
+    print(
+        f"\nSIGTERM after {seen['acked']} ratings: trickler answered 503 in {took:.2f} s, server stopped "
+        f"in {seen['stopped_s']:.1f} s; {dict(ledger.server_errors)}, {ledger.transport_errors} sent again"
     )
