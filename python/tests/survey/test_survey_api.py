@@ -997,3 +997,42 @@ def test_platform_ids_are_erased_when_their_time_is_up(make_config, clock, db_ur
     with TestClient(create_app(make_config(platform_id_days=30)), base_url="http://127.0.0.1:8000") as client:
         people = client.get("/api/admin/participants.json", headers=ADMIN).json()
     assert [p["platform_pid"] for p in people] == [None, "cccccccccccccccccccccccc"]
+
+
+# ----- shutdown (issue 12, point 8) --------------------------------------------------------------
+def test_a_write_still_queued_at_shutdown_is_dropped_and_answered_503(stimuli, clock, tmp_path):
+    """Shutdown begins while a rating waits behind the SQLite writer: after the drain's grace
+    (3 s, less than the 10 s write timeout) it is answered 503 shutting_down and never applied;
+    a new request is refused the same way at once."""
+    import time
+    from concurrent.futures import ThreadPoolExecutor
+
+    from starlette.testclient import TestClient
+    from survey_helpers import ADMIN_TOKEN, DIST, HeldWrites
+
+    from respira.survey.config import Config
+    from respira.survey.server import create_app
+
+    db_url = f"sqlite:///{tmp_path / 'survey.sqlite3'}"
+    app = create_app(Config(db_url=db_url, stimuli_dir=stimuli, admin_token=ADMIN_TOKEN, dist_dir=DIST))
+    with TestClient(app, base_url="http://127.0.0.1:8000") as client:
+        client.clock = clock
+        code, session = start(client)
+        trial = session["trials"][0]
+        granted = play(client, code, 1)
+        watch(client, granted)
+        db = app.survey.db
+        before = snapshot(db)
+        body = rating_body(trial, granted["play_id"])
+        with ThreadPoolExecutor(1) as pool, HeldWrites(db, session["participant"], db_url) as held:
+            asked = pool.submit(client.post, "/api/session/ratings", headers=bearer(code), json=body)
+            held.wait_for_waiter()
+            t0 = time.monotonic()
+            client.portal.call(app.survey.begin_drain)
+            r = asked.result(20)
+            took = time.monotonic() - t0
+        refused(r, 503, "shutting_down", "send the request again")
+        assert 2.5 < took < 8, took
+        assert snapshot(db) == before
+        refused(client.post("/api/session/ratings", headers=bearer(code), json=body), 503, "shutting_down")
+        assert snapshot(db) == before
