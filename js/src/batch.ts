@@ -31,10 +31,10 @@ import {
   AT_CYCLE_END,
   BALANCE,
   DEPTH_RAMP,
-  IMMEDIATE,
   RAMP_RANGE,
   SNAP,
-  TRANSITIONS,
+  checkNumber,
+  checkTransition,
   type Transition,
 } from "./breather.js";
 import { CommandError, PatternError, show } from "./errors.js";
@@ -191,24 +191,6 @@ function typeName(value: unknown): string {
   const proto = Object.getPrototypeOf(value) as object | null;
   if (proto === null || proto === Object.prototype) return "dict";
   return (proto as { constructor?: { name?: string } }).constructor?.name || "object";
-}
-
-function checkTransition(transition: unknown): void {
-  if (!(transition === AT_CYCLE_END || transition === IMMEDIATE)) {
-    throw new CommandError(`transition: ${show(transition)} is not one of ` + TRANSITIONS.join(", "));
-  }
-}
-
-function scalar(name: string, value: unknown, lo: number, hi: number, unit = ""): number {
-  if (typeof value !== "number" || !Number.isFinite(value)) {
-    throw new CommandError(`${name}: ${show(value)} is not a finite number`);
-  }
-  if (!(lo <= value && value <= hi)) {
-    throw new CommandError(
-      `${name}: ${show(value)} is outside [${show(lo)}, ${show(hi)}]` + (unit ? ` ${unit}` : ""),
-    );
-  }
-  return value;
 }
 
 /**
@@ -804,7 +786,7 @@ export class BreatherBatch {
         );
       }
     }
-    ramp = scalar("ramp", ramp, RAMP_RANGE[0], RAMP_RANGE[1], "s");
+    ramp = checkNumber("ramp", ramp, RAMP_RANGE[0], RAMP_RANGE[1], "s");
     checkTransition(transition);
     if (transition === AT_CYCLE_END) {
       if (this._pendingLo === null) {

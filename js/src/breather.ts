@@ -86,13 +86,15 @@ export interface BreatherState {
 type Command =
   { kind: "push"; arg: readonly Layer[] } | { kind: "pop"; arg: number } | { kind: "pattern"; arg: Pattern };
 
-function checkTransition(transition: unknown): void {
+/** @internal A transition, else the CommandError both the breather and the batch raise. */
+export function checkTransition(transition: unknown): void {
   if (!(transition === AT_CYCLE_END || transition === IMMEDIATE)) {
     throw new CommandError(`transition: ${show(transition)} is not one of ` + TRANSITIONS.join(", "));
   }
 }
 
-function checkNumber(name: string, value: unknown, lo: number, hi: number, unit = ""): number {
+/** @internal A finite number in [lo, hi], else a CommandError naming `name` (and the unit). */
+export function checkNumber(name: string, value: unknown, lo: number, hi: number, unit = ""): number {
   if (typeof value !== "number" || !Number.isFinite(value)) {
     throw new CommandError(`${name}: ${show(value)} is not a finite number`);
   }

@@ -24,7 +24,15 @@ import operator
 
 import numpy as np
 
-from .breather import AT_CYCLE_END, BALANCE, DEPTH_RAMP, RAMP_RANGE, SNAP, TARGETS, TRANSITIONS
+from .breather import (
+    AT_CYCLE_END,
+    BALANCE,
+    DEPTH_RAMP,
+    RAMP_RANGE,
+    SNAP,
+    TARGETS,
+    _check_transition,
+)
 from .errors import CommandError, PatternError, show
 from .noise import GOLDEN
 from .pattern import INFINITE, Pattern
@@ -57,11 +65,6 @@ def _noise(h: np.ndarray, runs: np.ndarray, channel: int) -> np.ndarray:
     """``noise.noise(seed, 0, run, channel)`` given ``h = mix32(mix32(seed ^ GOLDEN) ^ 0)``."""
     g = _mix32(_mix32(h ^ runs) ^ np.uint32(channel))
     return g / 2147483648.0 - 1.0
-
-
-def _check_transition(transition: object) -> None:
-    if transition not in TRANSITIONS:
-        raise CommandError(f"transition: {show(transition)} is not one of " + ", ".join(TRANSITIONS))
 
 
 def _scalar(name: str, value: object, lo: float, hi: float, unit: str = "") -> float:
