@@ -103,7 +103,9 @@ def synthetic_video(
     with Encoder(path, w, h, fps) as enc:
         for i in range(n):
             t = i / fps
-            sway = np.sin(2 * np.pi * 0.23 * t) + 0.5 * np.sin(2 * np.pi * 0.61 * t + 1.0)
+            # idle motion as subtle as the viewer's (±0.1 px of head and arms: the breathing
+            # stays the main motion of the video alone)
+            sway = 0.06 * (np.sin(2 * np.pi * 0.23 * t) + 0.5 * np.sin(2 * np.pi * 0.61 * t + 1.0))
             phase = t % 3.1
             blink = np.sin(np.pi * phase / 0.15) if phase < 0.15 else 0.0
             enc.write(

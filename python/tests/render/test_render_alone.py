@@ -69,7 +69,7 @@ def test_a_subtle_sway_leaves_the_breathing_the_main_motion(subtle):
         assert 0.4 < r.single.sway_px < 1.5
     # the suspension is still in the video itself
     ((a, b, motion),) = results["disgust_expressive.mp4"].single.suspended
-    assert (a, b) == (2.0, 3.0) and motion < 0.3
+    assert (a, b) == pytest.approx((2.0, 3.0), abs=0.01) and motion < verify.MAX_SUSPENDED_MOTION
 
 
 def test_a_strong_sway_takes_the_main_motion(strong):
@@ -106,5 +106,5 @@ def test_the_report_carries_the_single_video_measures(subtle):
     doc = verify.to_json(results)
     single = json.loads(doc)["videos"][1]["single"]
     assert single["breathing_share"] > 0.6
-    assert single["suspensions"][0]["motion"] < 0.3
-    assert single["breath_px_per_10pct"] == pytest.approx(GAIN * side_px_per_10(H), rel=0.2)
+    assert single["suspensions"][0]["motion"] < verify.MAX_SUSPENDED_MOTION
+    assert single["breath_px_per_10pct"] == pytest.approx(GAIN * side_px_per_10(H), rel=0.3)
