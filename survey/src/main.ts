@@ -27,7 +27,8 @@ import {
 
 const STORE = "respira-survey-code";
 const PLATFORM_STORE = "respira-survey-platform";
-const ID = /^[A-Za-z0-9_-]{1,64}$/;
+// as the server: a letter or digit first (a spreadsheet takes "-…", "=…" for a formula)
+const ID = /^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$/;
 
 const target = document.getElementById("survey") as HTMLElement;
 const progress = document.getElementById("progress") as HTMLElement;

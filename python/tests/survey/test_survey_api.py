@@ -1036,3 +1036,57 @@ def test_a_write_still_queued_at_shutdown_is_dropped_and_answered_503(stimuli, c
         assert snapshot(db) == before
         refused(client.post("/api/session/ratings", headers=bearer(code), json=body), 503, "shutting_down")
         assert snapshot(db) == before
+
+
+# ----- small ones (issue 12, point 9) -----------------------------------------------------------
+@pytest.mark.parametrize("pid", ["-1", "-abc", "_x", "=HYPERLINK(1)", "+1", "@SUM(A1)"])
+def test_a_platform_id_must_begin_with_a_letter_or_digit(client, db, pid):
+    """A spreadsheet reads a cell that begins with - = + @ as a formula: no platform id may."""
+    before = snapshot(db)
+    refused(
+        client.post("/api/participants", json=start_body(platform={"platform": "mturk", "pid": pid})),
+        400,
+        "bad_platform",
+        "'platform.pid'",
+    )
+    assert snapshot(db) == before
+
+
+def test_no_csv_cell_begins_like_a_formula(client, db):
+    """Defence in depth: a value stored before that rule (or by hand) is written with a leading
+    apostrophe in the CSV exports (the JSON ones keep it as it is)."""
+    start(client, platform={"platform": "mturk", "pid": "A1B2C3"})
+    db.run(lambda tx: tx.execute("UPDATE participants SET platform_pid = '-2+3', platform_study = '=1+1'"))
+    text = client.get("/api/admin/participants.csv", headers=ADMIN).text
+    row = text.splitlines()[1].split(",")
+    assert "'-2+3" in row and "'=1+1" in row
+    assert client.get("/api/admin/participants.json", headers=ADMIN).json()[0]["platform_pid"] == "-2+3"
+
+
+@pytest.mark.parametrize(
+    "method,path", [("GET", "/"), ("GET", "/api/study"), ("POST", "/api/participants"), ("GET", "/assets")]
+)
+def test_a_request_for_another_host_is_refused(client, db, method, path):
+    """DNS rebinding: a page on evil.example whose name now points here reaches nothing."""
+    before = snapshot(db)
+    body = start_body() if method == "POST" else None
+    for host in ("evil.example", "evil.example:8000", "127.0.0.1.evil.example"):
+        r = client.request(method, path, headers={"Host": host}, json=body)
+        refused(r, 421, "unknown_host", "--allowed-host")
+        assert "location" not in r.headers
+    assert snapshot(db) == before
+    for host in ("127.0.0.1:8000", "localhost", "LOCALHOST:8000", "[::1]:8000"):
+        assert client.request("GET", "/api/health", headers={"Host": host}).status_code == 200
+
+
+def test_assets_never_redirect_and_hashed_ones_are_cached_for_a_year(client, dist):
+    for path in ("/assets", "/assets/", "/assets/../index.html"):
+        r = client.get(path, follow_redirects=False)
+        assert r.status_code == 404 and "location" not in r.headers, (path, r.status_code, r.headers)
+    page = client.get("/")
+    assert page.headers["cache-control"] == "no-cache"
+    scripts = re.findall(r'(?:src|href)="(/assets/[^"]+)"', page.text)
+    assert scripts
+    for asset in scripts:
+        r = client.get(asset)
+        assert r.status_code == 200 and r.headers["cache-control"] == "public, max-age=31536000, immutable"

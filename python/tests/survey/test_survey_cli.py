@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
 import socket
 import subprocess
 import sys
+from pathlib import Path
 
 import httpx
 import pytest
@@ -84,11 +86,8 @@ def test_usage_errors(capsys):
     assert main(["placeholders", "/tmp/x", "--seconds", "0"]) == 2
 
 
-def test_defaults_a_made_token_and_sigterm(tmp_path, stimuli):
-    """Only --stimuli: SQLite next to the folder, a token made and printed, a clean stop."""
-    folder = tmp_path / "study" / "stimuli"
-    shutil.copytree(stimuli, folder)
-    proc = subprocess.Popen(
+def _serve_defaults(folder: Path) -> subprocess.Popen:
+    return subprocess.Popen(
         [
             sys.executable,
             "-m",
@@ -105,25 +104,54 @@ def test_defaults_a_made_token_and_sigterm(tmp_path, stimuli):
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
-        env={k: v for k, v in __import__("os").environ.items() if k != "RESPIRA_ADMIN_TOKEN"},
+        env={k: v for k, v in os.environ.items() if k != "RESPIRA_ADMIN_TOKEN"},
     )
-    try:
-        first = proc.stdout.readline()
-        second = proc.stdout.readline()
-        port = int(READY.search(first).group(1))
-        assert f"database sqlite:///{tmp_path / 'study' / 'survey.sqlite3'}" in first
-        token = re.search(r"admin token \(made for this run.*\): (\S+)", second).group(1)
-        base = f"http://127.0.0.1:{port}"
-        assert httpx.get(base + "/api/admin/progress", headers=bearer(token)).status_code == 200
-        assert httpx.get(base + "/api/admin/progress", headers=ADMIN).status_code == 403
-        assert httpx.get(base + "/").status_code == 200
-    finally:
-        proc.terminate()
-        # uvicorn shuts down, then ends by the signal it caught (as an unhandled SIGTERM would)
-        assert proc.wait(15) in (0, -15)
-    assert proc.stdout.read() == ""  # no traceback, nothing else
+
+
+def test_defaults_a_made_token_and_sigterm(tmp_path, stimuli):
+    """Only --stimuli: SQLite next to the folder; an admin token made and written to a file of
+    its own (mode 0600) beside it — never to the log (stderr goes to journald) — and used again
+    on the next start; a clean stop."""
+    folder = tmp_path / "study" / "stimuli"
+    shutil.copytree(stimuli, folder)
+    token_file = tmp_path / "study" / "admin-token"
+    tokens = []
+    for _run in range(2):
+        proc = _serve_defaults(folder)
+        try:
+            first = proc.stdout.readline()
+            second = proc.stdout.readline()
+            port = int(READY.search(first).group(1))
+            assert f"database sqlite:///{tmp_path / 'study' / 'survey.sqlite3'}" in first
+            assert f"admin token in {token_file}" in second, second
+            token = token_file.read_text().strip()
+            assert len(token) >= 16 and token not in first + second
+            assert token_file.stat().st_mode & 0o777 == 0o600
+            tokens.append(token)
+            base = f"http://127.0.0.1:{port}"
+            assert httpx.get(base + "/api/admin/progress", headers=bearer(token)).status_code == 200
+            assert httpx.get(base + "/api/admin/progress", headers=ADMIN).status_code == 403
+            assert httpx.get(base + "/").status_code == 200
+        finally:
+            proc.terminate()
+            # uvicorn shuts down, then ends by the signal it caught (as an unhandled SIGTERM would)
+            assert proc.wait(15) in (0, -15)
+        assert proc.stdout.read() == ""  # no traceback, nothing else
+    assert tokens[0] == tokens[1]  # kept: the admin's tab goes on working after a restart
     assert (tmp_path / "study" / "survey.sqlite3").is_file()
     assert not (tmp_path / "study" / "survey.sqlite3-wal").exists()  # closed cleanly: WAL checkpointed
+
+
+def test_a_token_file_others_can_read_is_refused(capsys, tmp_path, stimuli, monkeypatch):
+    monkeypatch.delenv("RESPIRA_ADMIN_TOKEN", raising=False)
+    folder = tmp_path / "study" / "stimuli"
+    shutil.copytree(stimuli, folder)
+    token_file = tmp_path / "study" / "admin-token"
+    token_file.write_text("a-token-of-twenty-chars\n")
+    token_file.chmod(0o644)
+    assert main(["serve", "--stimuli", str(folder), "--port", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "readable by others" in err and "chmod 600" in err and err.count("\n") == 1
 
 
 def test_the_front_end_missing(tmp_path, stimuli):

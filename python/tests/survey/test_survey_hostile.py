@@ -292,3 +292,39 @@ def trickle_on(sock: socket.socket, data: bytes, every: float) -> tuple[bytes, f
             break
         chunks.append(chunk)
     return b"".join(chunks), time.monotonic() - t0
+
+
+# ----- point 9: what uvicorn answered by itself ----------------------------------------------------
+@pytest.mark.parametrize(
+    "request_",
+    [
+        b"GARBAGE\r\n\r\n",
+        b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nBad Header\r\n\r\n",
+        b"GET /\xed\xa0\x80 HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n",
+        b"POST /api/participants HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+        b"Content-Length: 5\r\nContent-Length: 7\r\n\r\n",
+        b"POST /api/participants HTTP/1.1\r\nHost: 127.0.0.1\r\nTransfer-Encoding: chunked\r\n\r\nZZ\r\n",
+    ],
+    ids=["garbage", "bad-header", "non-ascii-target", "two-lengths", "bad-chunk"],
+)
+def test_malformed_http_is_a_json_400_that_logs_nothing(server, request_):
+    assert_json_answer(raw(server.port, request_), 400, "bad_request")
+    quiet(server)
+
+
+def test_the_host_must_be_named_on_a_real_server(db_url, stimuli, dist):
+    with ServerProcess(db_url, stimuli, extra=("--allowed-host", "survey.example.org")) as srv:
+        ok = raw(
+            srv.port, b"GET /api/health HTTP/1.1\r\nHost: survey.example.org\r\nConnection: close\r\n\r\n"
+        )
+        assert parse(ok)[0] == 200
+        for host in (b"127.0.0.1", b"evil.example"):
+            answer = raw(
+                srv.port, b"GET /api/health HTTP/1.1\r\nHost: " + host + b"\r\nConnection: close\r\n\r\n"
+            )
+            assert_json_answer(
+                answer.replace(b"connection: close", b"connection: close"), 421, "unknown_host"
+            )
+        no_host = raw(srv.port, b"GET /api/health HTTP/1.0\r\n\r\n")
+        assert parse(no_host)[0] == 400
+    quiet(srv)

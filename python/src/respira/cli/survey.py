@@ -11,7 +11,9 @@ extra).
 
 ``--db`` is ``sqlite:///FILE`` (the default: ``survey.sqlite3`` next to the stimuli folder) or
 ``postgresql://USER@HOST:PORT/DB``. The admin token comes from ``--admin-token``, else from
-``$RESPIRA_ADMIN_TOKEN``, else one is made for this run and printed.
+``$RESPIRA_ADMIN_TOKEN``, else from the file ``admin-token`` next to the stimuli folder (mode
+0600), which is made with a new token the first time; only the file's name is printed (stderr
+may go to journald).
 """
 
 from __future__ import annotations
@@ -155,18 +157,44 @@ def allowed_hosts(host: str, given: list[str]) -> tuple[str, ...]:
     return tuple(dict.fromkeys([host.lower(), *(LOOPBACK if loopback else ())]))
 
 
+def _admin_token(args: argparse.Namespace) -> tuple[str, Path | None]:
+    """The admin token, and the file it is kept in when it was not given: ``admin-token`` next
+    to the stimuli folder, made (mode 0600, a new token) the first time, refused if others may
+    read it."""
+    token = args.admin_token or os.environ.get("RESPIRA_ADMIN_TOKEN")
+    if token is not None:
+        if len(token) < MIN_TOKEN:
+            raise CliError(f"the admin token must have at least {MIN_TOKEN} characters")
+        return token, None
+    path = Path(args.stimuli).resolve().parent / "admin-token"
+    try:
+        if path.exists():
+            if path.stat().st_mode & 0o077:
+                raise CliError(f"the admin token file {path} is readable by others (chmod 600 {path})")
+            token = path.read_text(encoding="utf-8").strip()
+            if len(token) < MIN_TOKEN:
+                raise CliError(f"the admin token in {path} has fewer than {MIN_TOKEN} characters")
+            return token, path
+        if not path.parent.is_dir():
+            raise CliError(f"cannot keep the admin token in {path}: the folder does not exist")
+        token = secrets.token_urlsafe(24)
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(token + "\n")
+    except OSError as error:
+        raise CliError(
+            f"cannot keep the admin token in {path}: {error.strerror or error} (set RESPIRA_ADMIN_TOKEN)"
+        ) from None
+    return token, path
+
+
 def run_serve(args: argparse.Namespace) -> int:
     from ..survey.config import Config, StimuliError, default_db_url, default_dist
     from ..survey.db import DatabaseError
     from ..survey.http import Limits, effective_limits, serve, warn
     from ..survey.server import create_app
 
-    token = args.admin_token or os.environ.get("RESPIRA_ADMIN_TOKEN")
-    generated = token is None
-    if generated:
-        token = secrets.token_urlsafe(24)
-    elif len(token) < MIN_TOKEN:
-        raise CliError(f"the admin token must have at least {MIN_TOKEN} characters")
+    token, token_file = _admin_token(args)
     if not 0 <= args.port <= 65535:
         raise CliError(f"--port {args.port} is not a port number (0–65535)")
     consent = None
@@ -218,9 +246,9 @@ def run_serve(args: argparse.Namespace) -> int:
         file=sys.stderr,
         flush=True,
     )
-    if generated:
+    if token_file is not None:
         print(
-            f"respira study: admin token (made for this run; set RESPIRA_ADMIN_TOKEN to choose one): {token}",
+            f"respira study: admin token in {token_file} (set RESPIRA_ADMIN_TOKEN to choose one)",
             file=sys.stderr,
             flush=True,
         )

@@ -47,7 +47,8 @@ from .config import (
 from .db import Database, DatabaseBusy, DatabaseError, open_database
 from .store import Refusal
 
-PLATFORM_VALUE = codes.re.compile(r"[A-Za-z0-9_-]{1,64}")
+# a letter or digit first: a spreadsheet reads a cell that begins with - = + @ as a formula
+PLATFORM_VALUE = codes.re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}")
 PLAY_ID = codes.re.compile(r"[A-Za-z0-9_-]{1,64}")
 _SURROGATE = codes.re.compile("[\ud800-\udfff]")
 
@@ -334,7 +335,7 @@ class Survey:
                         400,
                         "bad_platform",
                         f"field 'platform.{key}': {_show(value)} is not an id "
-                        "(1–64 characters A–Z, a–z, 0–9, '_', '-')",
+                        "(1–64 characters A–Z, a–z, 0–9, '_', '-', the first a letter or digit)",
                     )
             unknown = sorted(set(platform) - {"platform", "pid", "study", "session"}, key=repr)
             if unknown:
@@ -500,12 +501,33 @@ class Survey:
         return endpoint
 
 
+_FORMULA = ("=", "+", "-", "@", "\t", "\r")
+
+
+def _cell(value: Any) -> Any:
+    """A CSV cell no spreadsheet takes for a formula: text that begins with = + - @ (or a tab
+    or CR) gets a leading apostrophe. Numbers stay numbers."""
+    if isinstance(value, str) and value.startswith(_FORMULA):
+        return "'" + value
+    return value
+
+
 def to_csv(rows: list[dict], columns: tuple[str, ...]) -> str:
     out = io.StringIO()
     writer = csv.DictWriter(out, fieldnames=columns, lineterminator="\n")
     writer.writeheader()
-    writer.writerows(rows)
+    writer.writerows({k: _cell(v) for k, v in row.items()} for row in rows)
     return out.getvalue()
+
+
+class HashedAssets(StaticFiles):
+    """The front end's bundles: Vite names each by the hash of its content, so an answer may be
+    cached for a year."""
+
+    def file_response(self, *args: Any, **kwargs: Any) -> Response:
+        response = super().file_response(*args, **kwargs)
+        response.headers["cache-control"] = "public, max-age=31536000, immutable"
+        return response
 
 
 async def _health(request: Request) -> Response:
@@ -798,7 +820,7 @@ def create_app(config: Config) -> Guard:
         Route("/api/admin/forget-platform-ids", survey.admin_forget, methods=["POST"]),
         Route("/api/admin/{table:str}.{fmt:str}", survey.admin_export),
         Route("/stimuli/{key:str}.mp4", survey.video),
-        Mount("/assets", app=StaticFiles(directory=dist / "assets", check_dir=False), name="assets"),
+        Mount("/assets", app=HashedAssets(directory=dist / "assets", check_dir=False), name="assets"),
     ]
     app = Starlette(
         routes=routes,
@@ -811,6 +833,8 @@ def create_app(config: Config) -> Guard:
             Exception: _on_crash,
         },
     )
+    # "/assets" → "/assets/" would be a redirect to a URL made of the request's Host header
+    app.router.redirect_slashes = False
     guard = Guard(app, config.max_body, config.read_timeout, config.allowed_hosts)
     guard.survey = survey
     return guard
