@@ -73,6 +73,23 @@ def db_url(backend: str, tmp_path: Path):
 
 
 @pytest.fixture
+def pg_url(unavailable):
+    """A fresh, empty PostgreSQL schema (for what only PostgreSQL does: several processes)."""
+    if not PG_URL:
+        unavailable(
+            "RESPIRA_TEST_PG is not set: the PostgreSQL tests need a server "
+            '(export RESPIRA_TEST_PG="$(scripts/start-postgres.sh)")'
+        )
+    schema = "t_" + secrets.token_hex(6)
+    with _pg_admin() as conn:
+        conn.execute(f"CREATE SCHEMA {schema}")
+    sep = "&" if "?" in PG_URL else "?"
+    yield f"{PG_URL}{sep}options={quote(f'-csearch_path={schema}')}"
+    with _pg_admin() as conn:
+        conn.execute(f"DROP SCHEMA {schema} CASCADE")
+
+
+@pytest.fixture
 def make_config(db_url: str, stimuli: Path):
     from survey_helpers import ADMIN_TOKEN
 

@@ -57,12 +57,27 @@ class Reply:
 
 
 class Participant:
+    """A simulated participant. With several servers (``bases``) each request goes to the next one
+    in turn, and one sent again after a failure to the next one too."""
+
     def __init__(
-        self, base: str, client: aiohttp.ClientSession, ledger: Ledger, rng: random.Random, deadline: float
+        self,
+        bases: str | list[str],
+        client: aiohttp.ClientSession,
+        ledger: Ledger,
+        rng: random.Random,
+        deadline: float,
     ):
-        self.base, self.client, self.ledger, self.rng, self.deadline = base, client, ledger, rng, deadline
+        self.bases = [bases] if isinstance(bases, str) else list(bases)
+        self.turn = rng.randrange(len(self.bases))
+        self.client, self.ledger, self.rng, self.deadline = client, ledger, rng, deadline
         self.code = ""
         self.session: dict = {}
+
+    @property
+    def base(self) -> str:
+        self.turn += 1
+        return self.bases[self.turn % len(self.bases)]
 
     async def call(self, method: str, path: str, body: dict | None = None, code: str | None = None) -> Reply:
         """A request, sent again (same body, same request id) while the server cannot be reached."""
@@ -169,13 +184,16 @@ class Participant:
         self.ledger.completed.add(self.session["participant"])
 
 
-async def simulate(server: ServerProcess, n: int, seed: int, during=None) -> Ledger:
+async def simulate(server, n: int, seed: int, during=None) -> Ledger:
+    """``n`` participants through the whole survey on ``server`` (a ServerProcess, or a list of
+    them: each participant's requests alternate between them)."""
     ledger = Ledger()
     deadline = time.monotonic() + DEADLINE_S
-    connector = aiohttp.TCPConnector(limit=n + 8)
+    servers = server if isinstance(server, list) else [server]
+    connector = aiohttp.TCPConnector(limit=n * len(servers) + 8)
     async with aiohttp.ClientSession(connector=connector, timeout=aiohttp.ClientTimeout(total=20)) as client:
         people = [
-            Participant(server.url, client, ledger, random.Random(seed * 1000 + i), deadline)
+            Participant([s.url for s in servers], client, ledger, random.Random(seed * 1000 + i), deadline)
             for i in range(n)
         ]
         tasks = [asyncio.create_task(p.run()) for p in people]

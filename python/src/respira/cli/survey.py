@@ -4,7 +4,7 @@ extra).
     respira study serve [--db URL] [--stimuli DIR] [--host H] [--port P] [--admin-token T]
                         [--completion-url URL] [--consent FILE] [--dist DIR]
                         [--allowed-host NAME]... [--max-connections N] [--read-timeout S]
-                        [--platform-id-days D]
+                        [--platform-id-days D] [--workers N]
     respira study export [--db URL | --stimuli DIR] [--table ratings|participants]
                          [--format csv|json] [-o FILE]
     respira study placeholders DIR [--seconds S]
@@ -78,6 +78,13 @@ def register_study(sub: argparse._SubParsersAction) -> None:
         type=_seconds(0.5, 300),
         default=10.0,
         help="seconds a client has for a request's head, and again for its body (default: 10)",
+    )
+    serve.add_argument(
+        "--workers",
+        type=_whole(1, 64),
+        default=1,
+        help="server processes on the one port, sharing nothing but the database "
+        "(PostgreSQL only; default: 1)",
     )
     serve.add_argument(
         "--platform-id-days",
@@ -191,9 +198,15 @@ def _admin_token(args: argparse.Namespace) -> tuple[str, Path | None]:
 def run_serve(args: argparse.Namespace) -> int:
     from ..survey.config import Config, StimuliError, default_db_url, default_dist
     from ..survey.db import DatabaseError
-    from ..survey.http import Limits, effective_limits, serve, warn
+    from ..survey.http import Limits, effective_limits, serve
     from ..survey.server import create_app
 
+    db_url = args.db or default_db_url(args.stimuli)
+    if args.workers > 1 and not db_url.lower().startswith(("postgresql:", "postgres:")):
+        raise CliError(
+            f"--workers {args.workers} needs PostgreSQL (--db postgresql://USER@HOST:PORT/DB): "
+            "SQLite has one writer, in one process"
+        )
     token, token_file = _admin_token(args)
     if not 0 <= args.port <= 65535:
         raise CliError(f"--port {args.port} is not a port number (0–65535)")
@@ -207,7 +220,7 @@ def run_serve(args: argparse.Namespace) -> int:
         Limits(max_connections=args.max_connections, read_timeout=args.read_timeout)
     )
     config = Config(
-        db_url=args.db or default_db_url(args.stimuli),
+        db_url=db_url,
         stimuli_dir=args.stimuli,
         admin_token=token,
         completion_url=args.completion_url,
@@ -240,20 +253,23 @@ def run_serve(args: argparse.Namespace) -> int:
         raise CliError(f"cannot listen on {args.host}:{args.port}: {error.strerror or error}") from None
     host, port = sock.getsockname()[:2]
     shown = f"[{host}]" if ":" in host else host
-    print(
+    lines = [
         f"respira study: survey on http://{shown}:{port}/  admin view on http://{shown}:{port}/admin  "
-        f"database {app.survey.db.url}",
-        file=sys.stderr,
-        flush=True,
-    )
+        f"database {app.survey.db.url}" + (f"  ({args.workers} worker processes)" if args.workers > 1 else "")
+    ]
     if token_file is not None:
-        print(
-            f"respira study: admin token in {token_file} (set RESPIRA_ADMIN_TOKEN to choose one)",
-            file=sys.stderr,
-            flush=True,
-        )
+        lines.append(f"respira study: admin token in {token_file} (set RESPIRA_ADMIN_TOKEN to choose one)")
     if warning:
-        warn(warning)
+        lines.append(f"respira study: warning: {warning}")
+    if args.workers > 1:
+        from ..survey.worker import settings, supervise
+
+        app.survey.close()  # each worker opens its own
+        try:
+            return supervise(settings(config, limits, sock.fileno()), sock, args.workers, "\n".join(lines))
+        finally:
+            sock.close()
+    print("\n".join(lines), file=sys.stderr, flush=True)
     # No access log and no proxy headers: the server never sees or writes who a client is.
     try:
         serve(app, sock, limits)

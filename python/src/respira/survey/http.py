@@ -27,7 +27,6 @@ import asyncio
 import json
 import resource
 import socket
-import sys
 import time
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -288,7 +287,3 @@ def serve(guard: Guard, sock: socket.socket, limits: Limits) -> None:
         timeout_graceful_shutdown=int(limits.drain + limits.read_timeout + 5),
     )
     SurveyServer(config, guard).run(sockets=[sock])
-
-
-def warn(message: str) -> None:
-    print(f"respira study: warning: {message}", file=sys.stderr, flush=True)
