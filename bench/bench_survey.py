@@ -1,7 +1,8 @@
-"""Survey benchmark: rating submissions per second on SQLite and on PostgreSQL.
+"""Survey benchmark: rating submissions per second on SQLite, and on PostgreSQL with one and
+with two server processes (``--workers 2``).
 
-A real ``respira study serve`` (one process, on 127.0.0.1) and a client of 32 concurrent
-connections (aiohttp, in this process). 200 participants each rate their 28 videos: per round,
+A real ``respira study serve`` on 127.0.0.1 and a client of 32 concurrent connections (aiohttp,
+in this process). 200 participants each rate their 28 videos: per round,
 every participant's next video is played (not timed), then every participant's rating is
 submitted (timed) — each submission is a full, durable write (checked: the play, the order, the
 replay ledger, the insert; SQLite commits with ``synchronous=FULL``). The baseline, measured in
@@ -11,7 +12,11 @@ stack's own ceiling, so the ratio is the part of that ceiling a durable rating k
 Usage: ``python bench/bench_survey.py [--pg URL]`` (PostgreSQL from ``--pg`` or
 ``$RESPIRA_TEST_PG``, e.g. the URL ``scripts/start-postgres.sh`` prints; without one, only SQLite).
 The placeholder videos last 0.2 s, under the 250 ms slack, so no rating has to wait for a video.
-Target: ≥ 500 ratings/s on SQLite.
+Target: ≥ 500 ratings/s on SQLite. With two workers the baseline is measured on the two workers
+too, so each line's ratio says what part of its own HTTP ceiling a durable rating keeps; the
+last column compares PostgreSQL's two workers with its one. The client, the server processes
+and PostgreSQL share the machine's cores: on two cores a second worker can only win what the
+first one left idle.
 """
 
 from __future__ import annotations
@@ -42,7 +47,7 @@ DEMOGRAPHICS = {"age": "31-40", "gender": "male", "education": "phd", "region": 
 
 
 class Server:
-    def __init__(self, db_url: str, stimuli: Path):
+    def __init__(self, db_url: str, stimuli: Path, workers: int = 1):
         self.proc = subprocess.Popen(
             [
                 sys.executable,
@@ -57,6 +62,8 @@ class Server:
                 "0",
                 "--admin-token",
                 TOKEN,
+                "--workers",
+                str(workers),
             ],
             stdin=subprocess.DEVNULL,
             stdout=subprocess.PIPE,
@@ -162,8 +169,8 @@ async def measure(url: str) -> dict[str, float]:
         return {"ratings": 28 * PARTICIPANTS / timed, "health": health_rate}
 
 
-def run_backend(db_url: str, stimuli: Path) -> dict[str, float]:
-    server = Server(db_url, stimuli)
+def run_backend(db_url: str, stimuli: Path, workers: int = 1) -> dict[str, float]:
+    server = Server(db_url, stimuli, workers)
     try:
         return asyncio.run(measure(server.url))
     finally:
@@ -185,7 +192,7 @@ def main() -> int:
         stimuli = make_stimuli(Path(tmp) / "stimuli", seconds=0.2)
         results.append(
             (
-                "SQLite (WAL, synchronous=FULL)",
+                "SQLite (WAL, synchronous=FULL), 1 process",
                 run_backend(f"sqlite:///{tmp}/survey.sqlite3", stimuli),
                 f"≥ {TARGET_SQLITE:.0f}/s",
             )
@@ -193,34 +200,45 @@ def main() -> int:
         if args.pg:
             import psycopg
 
-            schema = "bench_" + secrets.token_hex(4)
             with psycopg.connect(args.pg, autocommit=True) as conn:
                 version = conn.info.server_version
-                conn.execute(f"CREATE SCHEMA {schema}")
-            sep = "&" if "?" in args.pg else "?"
-            try:
-                measured = run_backend(f"{args.pg}{sep}options={quote(f'-csearch_path={schema}')}", stimuli)
-            finally:
+            for workers in (1, 2):
+                schema = "bench_" + secrets.token_hex(4)
                 with psycopg.connect(args.pg, autocommit=True) as conn:
-                    conn.execute(f"DROP SCHEMA {schema} CASCADE")
-            results.append((f"PostgreSQL {version // 10000} (loopback)", measured, "–"))
+                    conn.execute(f"CREATE SCHEMA {schema}")
+                sep = "&" if "?" in args.pg else "?"
+                try:
+                    url = f"{args.pg}{sep}options={quote(f'-csearch_path={schema}')}"
+                    measured = run_backend(url, stimuli, workers)
+                finally:
+                    with psycopg.connect(args.pg, autocommit=True) as conn:
+                        conn.execute(f"DROP SCHEMA {schema} CASCADE")
+                processes = "1 process" if workers == 1 else f"{workers} processes"
+                name = f"PostgreSQL {version // 10000} (loopback), {processes}"
+                results.append((name, measured, "–"))
         else:
             results.append(("PostgreSQL", None, "–"))
     print(
-        f"Survey: {PARTICIPANTS} participants × 28 ratings, {CONCURRENCY} concurrent connections, "
-        f"one server process; {os.cpu_count()} cores, Python {sys.version.split()[0]}\n"
+        f"Survey: {PARTICIPANTS} participants × 28 ratings, {CONCURRENCY} concurrent connections; "
+        f"{os.cpu_count()} cores, Python {sys.version.split()[0]}\n"
     )
-    print("| benchmark | result | baseline (same run) | ratio | target |")
-    print("|---|---|---|---|---|")
+    print("| benchmark | result | baseline (same run) | ratio | 2 processes / 1 | target |")
+    print("|---|---|---|---|---|---|")
     ok = True
+    one = None
     for name, measured, target in results:
         if measured is None:
-            print(f"| rating submissions, {name} | not measured (no --pg / $RESPIRA_TEST_PG) | | | |")
+            print(f"| rating submissions, {name} | not measured (no --pg / $RESPIRA_TEST_PG) | | | | |")
             continue
         ratio = measured["ratings"] / measured["health"]
+        scale = ""
+        if name.startswith("PostgreSQL") and name.endswith("1 process"):
+            one = measured["ratings"]
+        elif name.startswith("PostgreSQL") and one:
+            scale = f"{measured['ratings'] / one:.2f}×"
         print(
             f"| rating submissions, {name} | {measured['ratings']:,.0f}/s | GET /api/health "
-            f"{measured['health']:,.0f}/s | {ratio:.2f} | {target} |"
+            f"{measured['health']:,.0f}/s | {ratio:.2f} | {scale} | {target} |"
         )
         if name.startswith("SQLite") and measured["ratings"] < TARGET_SQLITE:
             ok = False

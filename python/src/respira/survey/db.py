@@ -435,7 +435,7 @@ class SqliteDatabase(Database):
 class PostgresDatabase(Database):
     dialect = "postgresql"
 
-    def __init__(self, url: str, max_connections: int = 16, timeout: float = 10.0):
+    def __init__(self, url: str, max_connections: int = 8, timeout: float = 10.0):
         try:
             import psycopg
             from psycopg_pool import ConnectionPool

@@ -278,14 +278,15 @@ def note_visit(tx: Tx, clock: Clock, claim: Claim, code_hash: str, kind: str) ->
     return _answer(tx, claim, _session(tx, p))
 
 
-def _next_position(tx: Tx, participant: str) -> int | None:
-    row = tx.one(
-        "SELECT MIN(t.position) FROM trials t LEFT JOIN ratings r "
-        "ON r.participant = t.participant AND r.position = t.position "
-        "WHERE t.participant = ? AND r.position IS NULL",
+def _standing(tx: Tx, participant: str) -> tuple[int | None, int]:
+    """(the first position not rated yet or None, how many are rated), in one query."""
+    nxt, rated = tx.one(
+        "SELECT MIN(CASE WHEN r.position IS NULL THEN t.position END), COUNT(r.position) "
+        "FROM trials t LEFT JOIN ratings r ON r.participant = t.participant AND r.position = t.position "
+        "WHERE t.participant = ?",
         (participant,),
     )
-    return row[0] if row else None
+    return nxt, rated
 
 
 def grant_play(tx: Tx, clock: Clock, claim: Claim, code_hash: str, position: int) -> dict[str, Any]:
@@ -295,7 +296,7 @@ def grant_play(tx: Tx, clock: Clock, claim: Claim, code_hash: str, position: int
     p = _participant(tx, code_hash, lock=True)
     now = clock()
     _claim(tx, claim, p.id, "play", now)
-    nxt = _next_position(tx, p.id)
+    nxt, _ = _standing(tx, p.id)
     if nxt is None:
         raise Refusal(409, "all_rated", "every video of this session is already rated")
     if position != nxt:
@@ -313,13 +314,10 @@ def grant_play(tx: Tx, clock: Clock, claim: Claim, code_hash: str, position: int
             next_position=nxt,
         )
     play_id = codes.new_token()
-    tx.execute(
-        "UPDATE trials SET play_id = ?, play_ms = ?, plays = plays + 1 "
-        "WHERE participant = ? AND position = ?",
-        (play_id, now, p.id, position),
-    )
     state, condition = tx.one(
-        "SELECT state, condition FROM trials WHERE participant = ? AND position = ?", (p.id, position)
+        "UPDATE trials SET play_id = ?, play_ms = ?, plays = plays + 1 "
+        "WHERE participant = ? AND position = ? RETURNING state, condition",
+        (play_id, now, p.id, position),
     )
     return _answer(
         tx, claim, {"position": position, "state": state, "condition": condition, "play_id": play_id}
@@ -347,15 +345,16 @@ def record_rating(
     now = clock()
     _claim(tx, claim, p.id, "rating", now)
     row = tx.one(
-        "SELECT state, condition, play_id, play_ms FROM trials WHERE participant = ? AND position = ?",
+        "SELECT t.state, t.condition, t.play_id, t.play_ms, r.rating FROM trials t LEFT JOIN ratings r "
+        "ON r.participant = t.participant AND r.position = t.position "
+        "WHERE t.participant = ? AND t.position = ?",
         (p.id, position),
     )
     if row is None:  # positions are checked before; kept for a database that lacks trials
         raise Refusal(404, "unknown_trial", f"this session has no trial {position}")
-    t_state, condition, t_play, t_play_ms = row
+    t_state, condition, t_play, t_play_ms, done = row
     if t_state != state:
         raise Refusal(409, "wrong_trial", f"trial {position} of this session shows {t_state}, not {state}")
-    done = tx.one("SELECT rating FROM ratings WHERE participant = ? AND position = ?", (p.id, position))
     if done is not None:
         raise Refusal(
             409,
@@ -386,8 +385,7 @@ def record_rating(
     )
     if inserted != 1:
         raise Refusal(409, "already_rated", f"trial {position} ({state}) is already rated")
-    nxt = _next_position(tx, p.id)
-    rated = tx.one("SELECT COUNT(*) FROM ratings WHERE participant = ?", (p.id,))[0]
+    nxt, rated = _standing(tx, p.id)
     return _answer(
         tx,
         claim,
