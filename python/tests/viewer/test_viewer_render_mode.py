@@ -98,8 +98,10 @@ def test_idle_motion_is_on_by_default_and_a_function_of_the_seed(render):
     eight = render_frames(render, {**base, "seed": 8}, t)[0]
     a, b, c, d = (np.asarray(x, dtype=float) for x in (still, seven, seven_again, eight))
     assert np.array_equal(b, c)
-    assert np.abs(a - b).mean() > 0.05, "idle motion changes nothing"
-    assert np.abs(b - d).mean() > 0.05, "the seed changes nothing"
+    # the calibrated idle motion is subtle (docs/rendering.md): a few hundredths of a grey level on
+    # average at 120×90; without it, or with the same seed, the frames are identical (exactly 0)
+    assert np.abs(a - b).mean() > 0.01, "idle motion changes nothing"
+    assert np.abs(b - d).mean() > 0.01, "the seed changes nothing"
     # at t = 0 idle motion has already a pose (a function of t, not of how long it ran)
     zero = render_frames(render, {**base, "seed": 7}, [0.0, 4.0, 0.0])
     assert zero[0].tobytes() == zero[2].tobytes() and zero[1].tobytes() == seven.tobytes()
