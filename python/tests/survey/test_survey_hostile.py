@@ -1,6 +1,9 @@
 """A real server on 127.0.0.1 against hostile and broken clients (issue 12): what a survey open to
 the internet meets. Every answer is JSON with the security headers, nothing is logged but the
 start-up line, nothing stored is lost.
+
+What reaches the database (lone surrogates) runs on both backends; the HTTP layer's limits are
+the same whatever the database, and run on SQLite.
 """
 
 from __future__ import annotations
@@ -49,7 +52,15 @@ def quiet(server: ServerProcess) -> None:
 
 @pytest.fixture
 def server(db_url, stimuli, dist):
+    """A real server on each backend."""
     with ServerProcess(db_url, stimuli) as srv:
+        yield srv
+
+
+@pytest.fixture
+def http_server(tmp_path, stimuli, dist):
+    """A real server on SQLite (for what the database has no part in)."""
+    with ServerProcess(f"sqlite:///{tmp_path / 'survey.sqlite3'}", stimuli) as srv:
         yield srv
 
 
@@ -100,13 +111,13 @@ def participant_goes_through(base: str) -> None:
         assert r.status_code == 201, r.text
 
 
-def test_idle_connections_do_not_lock_participants_out(db_url, stimuli, dist, unavailable):
+def test_idle_connections_do_not_lock_participants_out(tmp_path, stimuli, dist, unavailable):
     """1,100 idle connections opened at once against a server started with the common soft
     limit of 1,024 descriptors (the issue's lock-out): the server raises its limit as far as the
     OS allows, holds at most --max-connections (1000) and closes the longest idle ones for new
     ones; a participant goes through at once."""
     own_descriptors(unavailable, 1100)
-    with ServerProcess(db_url, stimuli, nofile=1024) as server:
+    with ServerProcess(f"sqlite:///{tmp_path / 'survey.sqlite3'}", stimuli, nofile=1024) as server:
         soft, hard = server.open_files_limit()
         assert soft == hard or soft >= 4096, (soft, hard)
         idle = []
@@ -166,7 +177,8 @@ def assert_json_answer(answer: bytes, status: int, error: str) -> dict:
     return data
 
 
-def test_an_oversized_head_is_refused_at_16_kib(server):
+def test_an_oversized_head_is_refused_at_16_kib(http_server):
+    server = http_server
     # unfinished: the server stops reading after 16 KiB and answers
     assert_json_answer(raw(server.port, head(17 * 1024, end=False)), 431, "head_too_large")
     # finished, in one piece
@@ -179,11 +191,12 @@ def test_an_oversized_head_is_refused_at_16_kib(server):
     quiet(server)
 
 
-def test_eight_50_mb_heads_cost_no_memory(server):
+def test_eight_50_mb_heads_cost_no_memory(http_server):
     """The issue's eight unfinished 50 MB headers took the server from 121 MB to 597 MB: now
     each is cut off after 16 KiB, and the server's memory does not move."""
     import threading
 
+    server = http_server
     before = server.rss_mb()
     sent: list[int] = []
 
@@ -216,9 +229,11 @@ def test_eight_50_mb_heads_cost_no_memory(server):
 
 
 @pytest.fixture
-def strict(db_url, stimuli, dist):
+def strict(tmp_path, stimuli, dist):
     """A server that waits at most 2 s for a request's head, and 2 s more for its body."""
-    with ServerProcess(db_url, stimuli, extra=("--read-timeout", "2")) as srv:
+    with ServerProcess(
+        f"sqlite:///{tmp_path / 'survey.sqlite3'}", stimuli, extra=("--read-timeout", "2")
+    ) as srv:
         yield srv
 
 
@@ -307,12 +322,13 @@ def trickle_on(sock: socket.socket, data: bytes, every: float) -> tuple[bytes, f
     ],
     ids=["garbage", "bad-header", "non-ascii-target", "two-lengths", "bad-chunk"],
 )
-def test_malformed_http_is_a_json_400_that_logs_nothing(server, request_):
-    assert_json_answer(raw(server.port, request_), 400, "bad_request")
-    quiet(server)
+def test_malformed_http_is_a_json_400_that_logs_nothing(http_server, request_):
+    assert_json_answer(raw(http_server.port, request_), 400, "bad_request")
+    quiet(http_server)
 
 
-def test_the_host_must_be_named_on_a_real_server(db_url, stimuli, dist):
+def test_the_host_must_be_named_on_a_real_server(tmp_path, stimuli, dist):
+    db_url = f"sqlite:///{tmp_path / 'survey.sqlite3'}"
     with ServerProcess(db_url, stimuli, extra=("--allowed-host", "survey.example.org")) as srv:
         ok = raw(
             srv.port, b"GET /api/health HTTP/1.1\r\nHost: survey.example.org\r\nConnection: close\r\n\r\n"

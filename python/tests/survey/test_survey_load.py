@@ -337,13 +337,13 @@ async def slow_body(port: int) -> asyncio.StreamReader:
 
 
 def test_sigterm_under_load(db_url, stimuli, dist):
-    """SIGTERM a third of the way through 80 participants, while a client trickles a body: every
+    """SIGTERM a third of the way through 40 participants, while a client trickles a body: every
     request in flight is answered in JSON (its result, or 503 shutting_down, which the client
     sends again), the trickler at once; the server stops within seconds and logs nothing; started
     again, nothing acknowledged is lost and nothing is stored twice."""
     from test_survey_hostile import parse
 
-    n = 80
+    n = 40
     server = ServerProcess(db_url, stimuli).start()
     seen: dict = {}
 

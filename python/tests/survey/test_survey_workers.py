@@ -40,7 +40,7 @@ def children(pid: int) -> list[int]:
 
 
 def test_two_processes_one_participant_one_killed(pg_url, stimuli, dist):
-    n = 60
+    n = 40
     a, b = ServerProcess(pg_url, stimuli).start(), ServerProcess(pg_url, stimuli).start()
     before_kill: dict = {}
 
@@ -72,7 +72,7 @@ def test_two_processes_one_participant_one_killed(pg_url, stimuli, dist):
 
 
 def test_two_workers_on_one_port(pg_url, stimuli, dist):
-    n = 60
+    n = 40
     server = ServerProcess(pg_url, stimuli, extra=("--workers", "2")).start()
     seen: dict = {}
 

@@ -138,6 +138,10 @@ class DatabaseBusy(RuntimeError):
 _CONTROL = re.compile(r"\s*(BEGIN|COMMIT|ROLLBACK|END|SAVEPOINT|RELEASE|PRAGMA|SET)\b", re.IGNORECASE)
 
 
+#: statements already checked and translated, per dialect
+_CHECKED: dict[tuple[str, str], str] = {}
+
+
 def _failure(op: Any, error: BaseException) -> BaseException:
     """What the caller of a failed operation gets: its own exception, or — for what must not
     travel to an event loop (``KeyboardInterrupt``, ``SystemExit``, …) — a DatabaseError."""
@@ -161,22 +165,38 @@ def _deliver(
 
 
 async def settle(
-    future: concurrent.futures.Future, timeout: float | None = None, interrupt: asyncio.Future | None = None
+    future: concurrent.futures.Future, timeout: float | None = None, deadlines: set | None = None
 ) -> Any:
     """The outcome of an operation submitted as ``future``. If it has not begun within ``timeout``
-    seconds (or when the future ``interrupt`` is done: shutdown), it is dropped and DatabaseBusy
-    is raised; once it has begun it is waited for to its end. If the caller is cancelled, an
-    operation that has not begun is dropped too."""
+    seconds — or when the caller cancels it meanwhile (``deadlines``: the set of waiting
+    futures it is kept in; shutdown cancels them) — it is dropped and DatabaseBusy is raised;
+    once it has begun it cannot be cancelled and is waited for to its end. If the caller is
+    cancelled, an operation that has not begun is dropped too."""
+    if timeout is not None and timeout <= 0:
+        future.cancel()
     wrapped = asyncio.wrap_future(future)
-    waiting: set[Any] = {wrapped} if interrupt is None else {wrapped, interrupt}
+    timer = (
+        None
+        if timeout is None or timeout <= 0
+        else asyncio.get_running_loop().call_later(timeout, future.cancel)
+    )
+    if deadlines is not None:
+        deadlines.add(future)
     try:
-        done, _ = await asyncio.wait(waiting, timeout=timeout, return_when=asyncio.FIRST_COMPLETED)
+        return await wrapped
     except asyncio.CancelledError:
+        task = asyncio.current_task()
+        if future.cancelled() and (task is None or not task.cancelling()):  # dropped, not the caller's
+            raise DatabaseBusy(
+                "the database could not take this request in time; nothing was stored"
+            ) from None
         future.cancel()
         raise
-    if wrapped not in done and future.cancel():
-        raise DatabaseBusy("the database could not take this request in time; nothing was stored")
-    return await asyncio.shield(wrapped)
+    finally:
+        if timer is not None:
+            timer.cancel()
+        if deadlines is not None:
+            deadlines.discard(future)
 
 
 class Tx:
@@ -187,10 +207,16 @@ class Tx:
         self.dialect = dialect
 
     def _sql(self, sql: str) -> str:
+        known = _CHECKED.get((self.dialect, sql))
+        if known is not None:
+            return known
         if _CONTROL.match(sql):
             raise DatabaseError(f"an operation may not control its transaction ({sql.split()[0]})")
         # psycopg's placeholders are %s, so a literal % is written %%
-        return sql.replace("%", "%%").replace("?", "%s") if self.dialect == "postgresql" else sql
+        text = sql.replace("%", "%%").replace("?", "%s") if self.dialect == "postgresql" else sql
+        if len(_CHECKED) < 4096:  # the store's statements are constant strings: a few dozen
+            _CHECKED[self.dialect, sql] = text
+        return text
 
     def execute(self, sql: str, params: Sequence[Any] = ()) -> int:
         """Run a statement; the number of rows it changed."""
@@ -235,14 +261,14 @@ class Database:
         raise NotImplementedError
 
     async def write(
-        self, op: Op, *args: Any, timeout: float | None = None, interrupt: asyncio.Future | None = None
+        self, op: Op, *args: Any, timeout: float | None = None, deadlines: set | None = None
     ) -> Any:
-        return await settle(self.submit_write(op, args), timeout, interrupt)
+        return await settle(self.submit_write(op, args), timeout, deadlines)
 
     async def read(
-        self, op: Op, *args: Any, timeout: float | None = None, interrupt: asyncio.Future | None = None
+        self, op: Op, *args: Any, timeout: float | None = None, deadlines: set | None = None
     ) -> Any:
-        return await settle(self.submit_read(op, args), timeout, interrupt)
+        return await settle(self.submit_read(op, args), timeout, deadlines)
 
     def run(self, op: Op, *args: Any) -> Any:
         """Run an operation synchronously (command line, tests); commits like ``write``."""

@@ -83,7 +83,12 @@ def answer_bytes(
 
 
 class SurveyProtocol(HttpToolsProtocol):
-    """uvicorn's httptools protocol with the survey's limits (made by :func:`protocol_class`)."""
+    """uvicorn's httptools protocol with the survey's limits (made by :func:`protocol_class`).
+
+    A connection is in one of three phases: waiting for a request's head (``head``), reading a
+    request's body (``body``), or with the app (``app``: the request is read, the answer is on
+    its way). The first two have a deadline, kept by one timer per connection that moves with it.
+    """
 
     limits: Limits = Limits()
     guard: Guard | None = None
@@ -91,8 +96,10 @@ class SurveyProtocol(HttpToolsProtocol):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.limit_concurrency = None  # uvicorn's check answers in plain text and logs: ours instead
-        self._waiting = False  # between requests: waiting for (the rest of) a request's head
-        self._head_bytes = 0
+        self._phase: str | None = None
+        self._head_bytes = 0  # bytes received since the connection began waiting for a head
+        self._head_size = 0  # the size of the head's request target and headers, as parsed
+        self._deadline = 0.0
         self._timer: asyncio.TimerHandle | None = None
         self._refused = False
 
@@ -104,43 +111,67 @@ class SurveyProtocol(HttpToolsProtocol):
             book = self.server_state.respira_waiting = OrderedDict()
         return book
 
-    def _start_waiting(self) -> None:
-        self._waiting = True
-        self._head_bytes = 0
-        self._book.pop(self, None)
-        self._book[self] = None
-        if self._timer is not None:
+    def _arm(self, deadline: float) -> None:
+        self._deadline = deadline
+        if self._timer is None:
+            self._timer = self.loop.call_at(deadline, self._on_timer)
+        elif self._timer.when() > deadline:
             self._timer.cancel()
-        self._timer = self.loop.call_later(self.limits.read_timeout, self._head_timeout)
+            self._timer = self.loop.call_at(deadline, self._on_timer)
+        # a timer due earlier fires, sees the deadline moved and sets itself again
 
-    def _stop_waiting(self) -> None:
-        self._waiting = False
-        self._book.pop(self, None)
+    def _disarm(self) -> None:
         if self._timer is not None:
             self._timer.cancel()
             self._timer = None
 
-    def _refuse(self, status: int, error: str, message: str, extra: list[tuple[bytes, bytes]] = ()) -> None:
-        """Answer with JSON and close the connection, reading nothing more."""
-        self._stop_waiting()
-        self._refused = True
-        if not self.transport.is_closing():
-            self.transport.write(answer_bytes(status, error, message, extra))
-            self.transport.close()
+    def _start_waiting(self) -> None:
+        self._phase = "head"
+        self._head_bytes = self._head_size = 0
+        self._book.pop(self, None)
+        self._book[self] = None
+        self._arm(self.loop.time() + self.limits.read_timeout)
 
-    def _head_timeout(self) -> None:
+    def _on_timer(self) -> None:
         self._timer = None
-        if not self._waiting or self.transport.is_closing():
+        if self._phase not in ("head", "body") or self.transport.is_closing():
             return
-        if self._head_bytes == 0:  # idle: close without a word
-            self._stop_waiting()
-            self.transport.close()
+        if self.loop.time() < self._deadline:
+            self._timer = self.loop.call_at(self._deadline, self._on_timer)
             return
+        if self._phase == "head" and self._head_bytes == 0:  # idle: close without a word
+            self._close_quietly()
+            return
+        what = "head" if self._phase == "head" else "body"
         self._refuse(
             408,
             "request_timeout",
-            f"the request's head did not arrive within {self.limits.read_timeout:g} s; nothing was read",
+            f"the request's {what} did not arrive within {self.limits.read_timeout:g} s; nothing was stored",
         )
+
+    def _close_quietly(self) -> None:
+        self._phase = None
+        self._book.pop(self, None)
+        self._disarm()
+        self.transport.close()
+
+    def _refuse(self, status: int, error: str, message: str, extra: list[tuple[bytes, bytes]] = ()) -> None:
+        """Answer with JSON and close the connection, reading nothing more; an app waiting for
+        the request's body is told the client has gone."""
+        self._phase = None
+        self._book.pop(self, None)
+        self._disarm()
+        self._refused = True
+        cycle = self.cycle
+        if cycle is not None and not cycle.response_complete:
+            if cycle.response_started:  # too late for an answer: just close
+                self.transport.close()
+                return
+            cycle.disconnected = True
+            cycle.message_event.set()
+        if not self.transport.is_closing():
+            self.transport.write(answer_bytes(status, error, message, extra))
+            self.transport.close()
 
     # -- asyncio.Protocol --
     def connection_made(self, transport: asyncio.Transport) -> None:  # type: ignore[override]
@@ -148,8 +179,7 @@ class SurveyProtocol(HttpToolsProtocol):
         if len(self.connections) > self.limits.max_connections:
             victim = next((c for c in self._book if c is not self), None)
             if victim is not None:
-                victim._stop_waiting()
-                victim.transport.close()
+                victim._close_quietly()
             else:
                 self._refused = True
                 transport.write(
@@ -160,14 +190,16 @@ class SurveyProtocol(HttpToolsProtocol):
         self._start_waiting()
 
     def connection_lost(self, exc: Exception | None) -> None:
-        self._stop_waiting()
+        self._phase = None
+        self._book.pop(self, None)
+        self._disarm()
         super().connection_lost(exc)
 
     def data_received(self, data: bytes) -> None:
         if self._refused or self.parser is None:
             return
         self._unset_keepalive_if_required()
-        if self._waiting:
+        if self._phase == "head":
             self._head_bytes += len(data)
         try:
             self.parser.feed_data(data)
@@ -177,7 +209,7 @@ class SurveyProtocol(HttpToolsProtocol):
         except httptools.HttpParserError:
             self._refuse(400, "bad_request", "the request is not valid HTTP/1.1")
             return
-        if self._waiting and self._head_bytes > self.limits.max_head:
+        if self._phase == "head" and self._head_bytes > self.limits.max_head:
             self._head_too_large()
 
     def _head_too_large(self) -> None:
@@ -187,6 +219,15 @@ class SurveyProtocol(HttpToolsProtocol):
             f"the request's head (request line and headers) is larger than {self.limits.max_head} bytes",
         )
 
+    def shutdown(self) -> None:
+        """Shutdown: a request whose body is still coming is answered 503 at once."""
+        if self._phase == "body":
+            survey = self.guard.survey if self.guard is not None else None
+            message = survey.SHUTTING_DOWN if survey is not None else "the server is shutting down"
+            self._refuse(503, "shutting_down", message, [(b"retry-after", b"2")])
+            return
+        super().shutdown()
+
     # -- httptools callbacks --
     def on_message_begin(self) -> None:
         if not self._refused:
@@ -194,32 +235,33 @@ class SurveyProtocol(HttpToolsProtocol):
 
     def on_url(self, url: bytes) -> None:
         if not self._refused:
+            self._head_size += len(url)
             super().on_url(url)
 
     def on_header(self, name: bytes, value: bytes) -> None:
         if not self._refused:
+            self._head_size += len(name) + len(value) + 4
             super().on_header(name, value)
 
     def on_headers_complete(self) -> None:
         if self._refused:
             return
-        self._stop_waiting()
-        size = len(self.url) + sum(len(n) + len(v) + 4 for n, v in self.headers)
-        if size > self.limits.max_head:
+        self._book.pop(self, None)
+        if self._head_size > self.limits.max_head:
             self._head_too_large()
             return
-        try:
-            self.url.decode("ascii")
-        except UnicodeDecodeError:
+        if not self.url.isascii():
             self._refuse(400, "bad_request", "the request's target is not ASCII (percent-encode it)")
             return
         guard = self.guard
         if guard is not None and guard.survey is not None and guard.survey.draining:
             self._refuse(503, "shutting_down", guard.survey.SHUTTING_DOWN, [(b"retry-after", b"2")])
             return
+        self._phase = "body"  # until on_message_complete (at once for a request without a body)
+        self._arm(self.loop.time() + self.limits.read_timeout)
+        # when the request arrived (for "has the video had time to play")
+        self.scope["respira.arrived_ms"] = int(time.time() * 1000)  # type: ignore[typeddict-unknown-key]
         super().on_headers_complete()
-        if self.scope is not None:  # when the request arrived (for "has the video had time to play")
-            self.scope["respira.arrived_ms"] = int(time.time() * 1000)  # type: ignore[typeddict-unknown-key]
 
     def on_body(self, body: bytes) -> None:
         if not self._refused and self.cycle is not None:
@@ -227,6 +269,8 @@ class SurveyProtocol(HttpToolsProtocol):
 
     def on_message_complete(self) -> None:
         if not self._refused and self.cycle is not None:
+            if self._phase == "body":
+                self._phase = "app"
             super().on_message_complete()
 
     def on_response_complete(self) -> None:

@@ -163,8 +163,9 @@ class Survey:
 
     def __init__(self, config: Config):
         self.config = config
-        self._drain_began: asyncio.Future | None = None  # done when shutdown begins
-        self._drain_over: asyncio.Future | None = None  # done drain_grace seconds later
+        self.draining = False  # shutdown has begun
+        self._drain_over = False  # and drain_grace seconds have passed
+        self._writing: set = set()  # database operations waiting to begin (their futures)
         self.stimuli = load_stimuli(config.stimuli_dir)
         self.by_key = {s.key: s for s in self.stimuli.values()}
         self.min_watch = {k: s.min_watch_ms for k, s in self.stimuli.items()}
@@ -184,28 +185,22 @@ class Survey:
             self.db = None
 
     # -- shutdown: stop waiting for bodies, let writes that have begun finish --
-    def _futures(self) -> tuple[asyncio.Future, asyncio.Future]:
-        if self._drain_began is None:
-            loop = asyncio.get_running_loop()
-            self._drain_began, self._drain_over = loop.create_future(), loop.create_future()
-        return self._drain_began, self._drain_over
-
     def begin_drain(self) -> None:
         """Shutdown begins: new requests get 503 shutting_down, bodies are not waited for, a
         write that has not begun within ``drain_grace`` seconds is dropped (503)."""
-        began, over = self._futures()
-        if not began.done():
-            began.set_result(None)
-            asyncio.get_running_loop().call_later(
-                self.config.drain_grace, lambda: over.done() or over.set_result(None)
-            )
+        if self.draining:
+            return
+        self.draining = True
 
-    @property
-    def draining(self) -> bool:
-        return self._drain_began is not None and self._drain_began.done()
+        def over() -> None:
+            self._drain_over = True
+            for future in list(self._writing):
+                future.cancel()  # dropped if it has not begun
 
-    def drain_began(self) -> asyncio.Future:
-        return self._futures()[0]
+        asyncio.get_running_loop().call_later(self.config.drain_grace, over)
+
+    def _timeout(self) -> float:
+        return 0 if self._drain_over else self.config.write_timeout
 
     async def write(self, op, *args: Any) -> Any:
         """Run a mutating operation: its committed result — or, for a request applied before
@@ -213,9 +208,7 @@ class Survey:
         could not begin within the write timeout (then it was not applied), 503 shutting_down
         if shutdown left it no time to begin."""
         try:
-            return await self.db.write(
-                op, *args, timeout=self.config.write_timeout, interrupt=self._futures()[1]
-            )
+            return await self.db.write(op, *args, timeout=self._timeout(), deadlines=self._writing)
         except store.Replayed as replayed:
             return replayed.answer
         except DatabaseBusy:
@@ -225,9 +218,7 @@ class Survey:
 
     async def read(self, op, *args: Any) -> Any:
         try:
-            return await self.db.read(
-                op, *args, timeout=self.config.write_timeout, interrupt=self._futures()[1]
-            )
+            return await self.db.read(op, *args, timeout=self._timeout(), deadlines=self._writing)
         except DatabaseBusy:
             if self.draining:
                 raise Refusal(503, "shutting_down", self.SHUTTING_DOWN) from None
@@ -704,9 +695,10 @@ class Guard:
         # read the whole (small) body now, refusing it as soon as it grows too large or too slow
         chunks, size = [], 0
         deadline = asyncio.get_running_loop().time() + self.read_timeout
+        kept = "respira.arrived_ms" in scope  # the survey's protocol keeps the body's time
         while True:
             try:
-                message = await self._receive(receive, deadline)
+                message = await self._receive(receive, deadline, kept)
             except _Stop as stop:
                 if stop.why == "shutdown":
                     await self._refuse(scope, receive, send, *self._shutting_down())
@@ -743,18 +735,20 @@ class Guard:
 
         await self.app(scope, replay, send)
 
-    async def _receive(self, receive: Receive, deadline: float) -> Message:
-        """The next message of the request, or _Stop (too slow, or shutdown began)."""
+    async def _receive(self, receive: Receive, deadline: float, kept: bool) -> Message:
+        """The next message of the request, or _Stop (too slow, or shutdown began). Behind
+        :class:`~respira.survey.http.SurveyProtocol` (``kept``) the body's time is kept there
+        — it answers, and tells the app the client has gone — and this only waits."""
+        if kept:
+            return await receive()
         survey = self.survey
-        stop = survey.drain_began() if survey is not None else None
-        got = asyncio.ensure_future(receive())
-        waiting = {got} if stop is None else {got, stop}
-        left = deadline - asyncio.get_running_loop().time()
-        done, _ = await asyncio.wait(waiting, timeout=max(left, 0), return_when=asyncio.FIRST_COMPLETED)
-        if got in done:
-            return got.result()
-        got.cancel()
-        raise _Stop("shutdown" if stop is not None and stop in done else "timeout")
+        if survey is not None and survey.draining:
+            raise _Stop("shutdown")
+        try:
+            async with asyncio.timeout_at(deadline):
+                return await receive()
+        except TimeoutError:
+            raise _Stop("timeout") from None
 
     async def _refuse(
         self, scope: Scope, receive: Receive, send: Send, status: int, code: str, message: str, headers=None
@@ -784,7 +778,7 @@ def create_app(config: Config) -> Guard:
 
     @asynccontextmanager
     async def lifespan(app: Starlette):
-        survey._drain_began = survey._drain_over = None  # made anew in this event loop
+        survey.draining = survey._drain_over = False
         survey.open()
         await survey.forget_old_platform_ids()
 

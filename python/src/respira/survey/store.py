@@ -132,20 +132,15 @@ class Replayed(Exception):
         self.answer = answer
 
 
-def _claim(tx: Tx, claim: Claim, participant: str | None, kind: str, now: int) -> None:
-    """Claim the request, or raise Replayed (the same request again) or 409 (its id reused)."""
-    if (
-        tx.execute(
-            "INSERT INTO requests (request_id, participant, kind, at_ms, fingerprint) VALUES (?, ?, ?, ?, ?) "
-            "ON CONFLICT DO NOTHING",
-            (claim.key, participant, kind, now, claim.fingerprint),
-        )
-        == 1
-    ):
+def _claim(tx: Tx, claim: Claim) -> None:
+    """Before anything else: raise Replayed (the same request again) or 409 (its id reused)
+    if the ledger has the request. Two requests of one participant never run at once (its
+    row is locked first), nor two creations with one id (``create_participant``), so the
+    request cannot be entered by another transaction between this and ``_answer``."""
+    row = tx.one("SELECT fingerprint, answer FROM requests WHERE request_id = ?", (claim.key,))
+    if row is None:
         return
-    fingerprint, answer = tx.one(
-        "SELECT fingerprint, answer FROM requests WHERE request_id = ?", (claim.key,)
-    )
+    fingerprint, answer = row
     if fingerprint is not None and fingerprint != claim.fingerprint:
         raise Refusal(
             409,
@@ -159,12 +154,22 @@ def _claim(tx: Tx, claim: Claim, participant: str | None, kind: str, now: int) -
     raise Replayed(json.loads(answer))
 
 
-def _answer(tx: Tx, claim: Claim, result: Any) -> Any:
-    """Keep the request's result in the ledger, in the transaction of its effect; the result."""
-    tx.execute(
-        "UPDATE requests SET answer = ? WHERE request_id = ?",
-        (json.dumps(result, separators=(",", ":")), claim.key),
-    )
+def _answer(tx: Tx, claim: Claim, participant: str | None, kind: str, now: int, result: Any) -> Any:
+    """Enter the request in the ledger with its result, in the transaction of its effect; the
+    result. (Another participant's request with the same id, at the same moment: 409.)"""
+    if (
+        tx.execute(
+            "INSERT INTO requests (request_id, participant, kind, at_ms, fingerprint, answer) "
+            "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT DO NOTHING",
+            (claim.key, participant, kind, now, claim.fingerprint, json.dumps(result, separators=(",", ":"))),
+        )
+        != 1
+    ):
+        raise Refusal(
+            409,
+            "reused_request_id",
+            f"request id {claim.request_id} was already used for another request; make a new one",
+        )
     return result
 
 
@@ -200,8 +205,9 @@ def create_participant(
     pseudonym = codes.new_pseudonym()
     while tx.one("SELECT 1 FROM participants WHERE id = ?", (pseudonym,)):  # 2^-50: for form's sake
         pseudonym = codes.new_pseudonym()
+    tx.lock_name(f"respira-request:{claim.key}")  # two creations with one id: one after the other
+    _claim(tx, claim)
     now = clock()
-    _claim(tx, claim, pseudonym, "start", now)
     platform = platform or {}
     sessions = None
     if platform.get("pid") is not None:  # how many sessions this platform id started, this one too
@@ -235,7 +241,7 @@ def create_participant(
             "INSERT INTO trials (participant, position, state, condition) VALUES (?, ?, ?, ?)",
             (pseudonym, position, state, condition),
         )
-    return _answer(tx, claim, _session(tx, Participant(pseudonym, None, None)))
+    return _answer(tx, claim, pseudonym, "start", now, _session(tx, Participant(pseudonym, None, None)))
 
 
 def session(tx: Tx, code_hash: str) -> dict[str, Any]:
@@ -272,10 +278,10 @@ def note_visit(tx: Tx, clock: Clock, claim: Claim, code_hash: str, kind: str) ->
     """``kind`` ``save`` (the participant chose to stop and come back) or ``resume`` (they came
     back with their code); counted for the progress view. Returns the session."""
     p = _participant(tx, code_hash, lock=True)
-    _claim(tx, claim, p.id, kind, clock())
+    _claim(tx, claim)
     column = {"save": "saves", "resume": "resumes"}[kind]
     tx.execute(f"UPDATE participants SET {column} = {column} + 1 WHERE id = ?", (p.id,))
-    return _answer(tx, claim, _session(tx, p))
+    return _answer(tx, claim, p.id, kind, clock(), _session(tx, p))
 
 
 def _standing(tx: Tx, participant: str) -> tuple[int | None, int]:
@@ -294,8 +300,8 @@ def grant_play(tx: Tx, clock: Clock, claim: Claim, code_hash: str, position: int
     The result names the trial's condition (to find its video): the server does not pass it on.
     The grant's time is read now, with the participant's row locked, just before the commit."""
     p = _participant(tx, code_hash, lock=True)
+    _claim(tx, claim)
     now = clock()
-    _claim(tx, claim, p.id, "play", now)
     nxt, _ = _standing(tx, p.id)
     if nxt is None:
         raise Refusal(409, "all_rated", "every video of this session is already rated")
@@ -319,9 +325,8 @@ def grant_play(tx: Tx, clock: Clock, claim: Claim, code_hash: str, position: int
         "WHERE participant = ? AND position = ? RETURNING state, condition",
         (play_id, now, p.id, position),
     )
-    return _answer(
-        tx, claim, {"position": position, "state": state, "condition": condition, "play_id": play_id}
-    )
+    answer = {"position": position, "state": state, "condition": condition, "play_id": play_id}
+    return _answer(tx, claim, p.id, "play", now, answer)
 
 
 def record_rating(
@@ -342,8 +347,8 @@ def record_rating(
     ``play_id`` had time to finish: at least ``min_watch_ms`` between the play's grant and
     ``arrived``, when the rating reached the server."""
     p = _participant(tx, code_hash, lock=True)
+    _claim(tx, claim)
     now = clock()
-    _claim(tx, claim, p.id, "rating", now)
     row = tx.one(
         "SELECT t.state, t.condition, t.play_id, t.play_ms, r.rating FROM trials t LEFT JOIN ratings r "
         "ON r.participant = t.participant AND r.position = t.position "
@@ -389,6 +394,9 @@ def record_rating(
     return _answer(
         tx,
         claim,
+        p.id,
+        "rating",
+        now,
         {
             "position": position,
             "state": state,
@@ -404,8 +412,8 @@ def record_rating(
 def complete(tx: Tx, clock: Clock, claim: Claim, code_hash: str) -> dict[str, Any]:
     """Close the session once all 28 videos are rated; the completion code (the same each time)."""
     p = _participant(tx, code_hash, lock=True)
+    _claim(tx, claim)
     now = clock()
-    _claim(tx, claim, p.id, "complete", now)
     rated = tx.one("SELECT COUNT(*) FROM ratings WHERE participant = ?", (p.id,))[0]
     if rated < N_TRIALS:
         raise Refusal(409, "incomplete", f"{N_TRIALS - rated} of the {N_TRIALS} videos are not rated yet")
@@ -415,7 +423,7 @@ def complete(tx: Tx, clock: Clock, claim: Claim, code_hash: str) -> dict[str, An
         tx.execute(
             "UPDATE participants SET completed_ms = ?, completion_code = ? WHERE id = ?", (now, code, p.id)
         )
-    return _answer(tx, claim, {"completion_code": code})
+    return _answer(tx, claim, p.id, "complete", now, {"completion_code": code})
 
 
 # ----- the researcher's view ------------------------------------------------------------------
