@@ -82,7 +82,9 @@ export {
 export {
   Affect,
   CONDITIONS,
+  DEFAULT_PRESETS,
   Library,
+  PRESET_SETS,
   STATES,
   affect,
   affects,
@@ -94,6 +96,7 @@ export {
   useLibrary,
   type Condition,
   type Face,
+  type PresetSet,
 } from "./library.js";
 export { noise } from "./noise.js";
 export {

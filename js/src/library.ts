@@ -42,6 +42,17 @@ export const CONDITIONS = Object.freeze(["control", "expressive"] as const);
 export type Condition = (typeof CONDITIONS)[number];
 
 /**
+ * The preset sets: `paper2010` (the paper's patterns and stimuli, spec/affects.json and
+ * spec/study.json; the default) and `respira2026` (spec/presets/respira2026.json: the changes the
+ * evidence and the paper's discussion suggest, each with its reason and sources).
+ */
+export const PRESET_SETS = Object.freeze(["paper2010", "respira2026"] as const);
+/** A preset set's name. */
+export type PresetSet = (typeof PRESET_SETS)[number];
+/** The preset set used when none is named. */
+export const DEFAULT_PRESETS: PresetSet = "paper2010";
+
+/**
  * The facial display of a stimulus: an expression preset, its weight in [0, 1], and when it
  * shows (`constant`; from the `event`; with the `gesture`'s layers).
  */

@@ -15,7 +15,18 @@ from .cycle import Cycle
 from .errors import CommandError, PatternError, RespiraError, UnknownNameError
 from .events import TYPES as EVENT_TYPES
 from .events import Event
-from .library import CONDITIONS, STATES, Affect, affect, affects, gestures, neutral, state
+from .library import (
+    CONDITIONS,
+    DEFAULT_PRESETS,
+    PRESET_SETS,
+    STATES,
+    Affect,
+    affect,
+    affects,
+    gestures,
+    neutral,
+    state,
+)
 from .pattern import INFINITE, Layer, Pattern, load_layer, load_pattern
 from .speech import Utterance, load_utterance, utterance_from_text
 
@@ -24,6 +35,8 @@ __version__ = "0.1.0"
 __all__ = [
     "AT_CYCLE_END",
     "CONDITIONS",
+    "DEFAULT_PRESETS",
+    "PRESET_SETS",
     "EVENT_TYPES",
     "STATES",
     "IMMEDIATE",

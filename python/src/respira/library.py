@@ -35,6 +35,12 @@ STATES = (
 #: ``expressive`` the state's own. Video files are named ``<state>_<condition>.mp4``.
 CONDITIONS = ("control", "expressive")
 
+#: The preset sets: ``paper2010`` (the paper's patterns and stimuli, spec/affects.json and
+#: spec/study.json; the default) and ``respira2026`` (spec/presets/respira2026.json: the changes
+#: the evidence and the paper's discussion suggest, each with its reason and sources).
+PRESET_SETS = ("paper2010", "respira2026")
+DEFAULT_PRESETS = "paper2010"
+
 
 def spec_dir() -> Path:
     """The ``spec/`` folder: the copy an installed package carries (``respira/_spec``), or, inside
