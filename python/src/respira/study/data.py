@@ -5,6 +5,10 @@ and raises :class:`DataError` listing each problem as ``FILE line N: what (the v
 returns is immutable. :meth:`StudyData.pairs` gives the per-state paired arrays the tests need.
 Incomplete pairs (a participant who rated only one condition of a state) are not an error: that
 participant is left out of that state's test only, and :attr:`StudyData.incomplete` lists them.
+
+The optional column ``presets`` names the preset set of the stimulus rated (one of
+``library.PRESET_SETS``; a file without it is all ``paper2010``). Pairs, completeness and
+duplicates are per (participant, presets, state); :meth:`StudyData.subset` gives one set's ratings.
 """
 
 from __future__ import annotations
@@ -21,9 +25,10 @@ from typing import TextIO
 import numpy as np
 
 from ..errors import RespiraError
-from ..library import CONDITIONS, STATES
+from ..library import CONDITIONS, DEFAULT_PRESETS, PRESET_SETS, STATES
 
 COLUMNS = ("participant", "state", "condition", "position", "rating", "response_time_ms", "rated_at")
+PRESETS = "presets"  # the optional column: the preset set of the stimulus rated (default paper2010)
 
 RATING_MIN, RATING_MAX = 1, 10
 MAX_LISTED = 20  # problems listed before "… and N more"
@@ -51,6 +56,7 @@ class Rating:
     response_time_ms: int  # from the video's end (the rating buttons open) to the click, ms, ≥ 0
     rated_at: dt.datetime  # when the rating was saved, UTC
     line: int  # line in the file it was read from (0: not read from a file)
+    presets: str = DEFAULT_PRESETS  # the preset set of the stimulus rated (library.PRESET_SETS)
 
 
 @dataclass(frozen=True)
@@ -75,6 +81,7 @@ class Incomplete:
     state: str
     present: str  # the condition that was rated
     line: int
+    presets: str = DEFAULT_PRESETS
 
 
 @dataclass(frozen=True)
@@ -89,6 +96,18 @@ class StudyData:
         return tuple(dict.fromkeys(r.participant for r in self.ratings))
 
     @cached_property
+    def presets(self) -> tuple[str, ...]:
+        """The preset sets the file holds, in ``library.PRESET_SETS`` order."""
+        present = {r.presets for r in self.ratings}
+        return tuple(p for p in PRESET_SETS if p in present)
+
+    def subset(self, presets: str) -> StudyData:
+        """The ratings of one preset set (the same source name)."""
+        if self.presets == (presets,):
+            return self
+        return StudyData(self.source, tuple(r for r in self.ratings if r.presets == presets))
+
+    @cached_property
     def _by_state(self) -> dict[str, dict[str, dict[str, int]]]:
         """state → participant → condition → rating, in one pass over the ratings."""
         by: dict[str, dict[str, dict[str, int]]] = {}
@@ -97,6 +116,10 @@ class StudyData:
         return by
 
     def pairs(self, state: str) -> Pairs:
+        """The state's complete pairs (of a file with one preset set: take :meth:`subset` first
+        when it holds several)."""
+        if len(self.presets) > 1:
+            raise ValueError(f"{self.source} holds the preset sets {', '.join(self.presets)}: take a subset")
         by = self._by_state.get(state, {})
         ids = tuple(p for p, c in by.items() if len(c) == 2)
         return Pairs(
@@ -108,11 +131,13 @@ class StudyData:
 
     @cached_property
     def incomplete(self) -> tuple[Incomplete, ...]:
-        seen: dict[tuple[str, str], list[Rating]] = {}
+        seen: dict[tuple[str, str, str], list[Rating]] = {}
         for r in self.ratings:
-            seen.setdefault((r.participant, r.state), []).append(r)
+            seen.setdefault((r.participant, r.presets, r.state), []).append(r)
         return tuple(
-            Incomplete(p, s, rs[0].condition, rs[0].line) for (p, s), rs in seen.items() if len(rs) == 1
+            Incomplete(p, s, rs[0].condition, rs[0].line, ps)
+            for (p, ps, s), rs in seen.items()
+            if len(rs) == 1
         )
 
 
@@ -186,7 +211,7 @@ def read(stream: Iterable[str], name: str = "<data>", require_complete: bool = F
         )
     if problems:
         raise DataError(problems)
-    index = {c: header.index(c) for c in COLUMNS}
+    index = {c: header.index(c) for c in COLUMNS + ((PRESETS,) if PRESETS in header else ())}
 
     ratings: list[Rating] = []
     line = reader.line_num + 1  # where the next record begins
@@ -240,6 +265,9 @@ def _row(
         problems.append(f"{where}: rating {v['rating']!r} is {kind} (an integer from 1 to 10)")
     if not _INT.fullmatch(v["response_time_ms"]):
         problems.append(f"{where}: response_time_ms {v['response_time_ms']!r} is not an integer ≥ 0")
+    presets = v.get(PRESETS, DEFAULT_PRESETS)
+    if presets not in PRESET_SETS:
+        problems.append(f"{where}: unknown presets {presets!r} (one of {', '.join(PRESET_SETS)})")
     rated_at = _parse_time(v["rated_at"])
     if rated_at is None:
         problems.append(
@@ -256,35 +284,39 @@ def _row(
         int(v["response_time_ms"]),
         rated_at,
         line,
+        presets,
     )  # type: ignore[arg-type]
 
 
 def _cross_checks(ratings: list[Rating], name: str, require_complete: bool) -> list[str]:
     problems = []
-    first: dict[tuple[str, str, str], Rating] = {}
-    position: dict[tuple[str, int], Rating] = {}
+    first: dict[tuple[str, str, str, str], Rating] = {}
+    position: dict[tuple[str, str, int], Rating] = {}
+    several = len({r.presets for r in ratings}) > 1
     for r in ratings:
-        key = (r.participant, r.state, r.condition)
+        key = (r.participant, r.presets, r.state, r.condition)
+        of_set = f" ({r.presets})" if several else ""
         if key in first:
             problems.append(
                 f"{name} line {r.line}: duplicate rating of participant {r.participant!r}, "
-                f"{r.state}, {r.condition} (first on line {first[key].line})"
+                f"{r.state}, {r.condition}{of_set} (first on line {first[key].line})"
             )
         else:
             first[key] = r
-        pkey = (r.participant, r.position)
+        pkey = (r.participant, r.presets, r.position)  # a set's session may number from 1 again
         if pkey in position:
             problems.append(
                 f"{name} line {r.line}: position {r.position} of participant "
-                f"{r.participant!r} is already used on line {position[pkey].line}"
+                f"{r.participant!r}{of_set} is already used on line {position[pkey].line}"
             )
         else:
             position[pkey] = r
     if require_complete and not problems:
         for inc in StudyData(name, tuple(ratings)).incomplete:
             other = CONDITIONS[1 - CONDITIONS.index(inc.present)]
+            of_set = f" ({inc.presets})" if several else ""
             problems.append(
-                f"{name} line {inc.line}: participant {inc.participant!r} rated {inc.state} "
+                f"{name} line {inc.line}: participant {inc.participant!r} rated {inc.state}{of_set} "
                 f"{inc.present} but not {other} (incomplete pair)"
             )
     return problems
@@ -297,19 +329,27 @@ def format_time(t: dt.datetime) -> str:
     return t.strftime("%Y-%m-%dT%H:%M:%S.") + f"{t.microsecond // 1000:03d}Z"
 
 
-def write(ratings: Iterable[Rating], stream: TextIO) -> None:
-    """Write ratings in the long format (header first, ``\\n`` line ends)."""
+def write(ratings: Iterable[Rating], stream: TextIO, presets: bool | None = None) -> None:
+    """Write ratings in the long format (header first, ``\\n`` line ends).
+
+    The column ``presets`` comes last: always with ``presets=True``, never with False, and by
+    default whenever a rating belongs to a set other than paper2010 (a file of paper2010
+    ratings only reads the same without it, and stays byte for byte what it was before the
+    column existed).
+    """
+    ratings = list(ratings) if presets is None else ratings
+    if presets is None:
+        presets = any(r.presets != DEFAULT_PRESETS for r in ratings)
     w = csv.writer(stream, lineterminator="\n")
-    w.writerow(COLUMNS)
+    w.writerow(COLUMNS + ((PRESETS,) if presets else ()))
     for r in ratings:
-        w.writerow(
-            (
-                r.participant,
-                r.state,
-                r.condition,
-                r.position,
-                r.rating,
-                r.response_time_ms,
-                format_time(r.rated_at),
-            )
+        row = (
+            r.participant,
+            r.state,
+            r.condition,
+            r.position,
+            r.rating,
+            r.response_time_ms,
+            format_time(r.rated_at),
         )
+        w.writerow(row + ((r.presets,) if presets else ()))

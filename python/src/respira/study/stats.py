@@ -28,7 +28,7 @@ from statsmodels.stats.diagnostic import lilliefors
 from statsmodels.stats.multitest import multipletests
 from statsmodels.stats.power import TTestPower
 
-from ..library import STATES
+from ..library import DEFAULT_PRESETS, STATES
 from .data import Incomplete, StudyData
 from .paper import TABLE2
 
@@ -362,6 +362,8 @@ class Analysis:
     results: tuple[StateResult, ...]
     participants: int
     incomplete: tuple[Incomplete, ...]
+    presets: str = DEFAULT_PRESETS  # the preset set analysed
+    labelled: bool = False  # whether the tables name the set (a file of several sets, or not the default)
 
     def __getitem__(self, state: str) -> StateResult:
         return next(r for r in self.results if r.state == state)
@@ -379,10 +381,55 @@ def holm(p: list[float]) -> list[float]:
 
 
 def analyze(data: StudyData, settings: Settings = Settings()) -> Analysis:
+    """Table 2 of a file of one preset set (:func:`analyze_sets` for a file of several)."""
+    if len(data.presets) > 1:
+        raise ValueError(
+            f"{data.source} holds the preset sets {', '.join(data.presets)}: use analyze_sets "
+            f"(or analyze(data.subset(name)))"
+        )
     results = []
     for state in STATES:
         pairs = data.pairs(state)
         results.append(analyze_state(state, pairs.participants, pairs.control, pairs.expressive, settings))
     adjusted = holm([r.p for r in results])
     results = [replace(r, p_holm=a) for r, a in zip(results, adjusted, strict=True)]
-    return Analysis(data.source, settings, tuple(results), len(data.participants), data.incomplete)
+    presets = data.presets[0] if data.presets else DEFAULT_PRESETS
+    return Analysis(
+        data.source,
+        settings,
+        tuple(results),
+        len(data.participants),
+        data.incomplete,
+        presets,
+        presets != DEFAULT_PRESETS,
+    )
+
+
+@dataclass(frozen=True)
+class SetsAnalysis:
+    """Table 2 per preset set and, for a file of two, the comparison of the sets per state."""
+
+    source: str
+    settings: Settings
+    sets: tuple[Analysis, ...]  # in library.PRESET_SETS order
+    comparison: object | None = None  # compare.Comparison when the file holds two sets
+
+    @property
+    def single(self) -> Analysis | None:
+        """The one set's analysis of a file of one set (reported exactly as before the sets)."""
+        return self.sets[0] if len(self.sets) == 1 else None
+
+    @property
+    def incomplete(self) -> tuple[Incomplete, ...]:
+        return tuple(i for a in self.sets for i in a.incomplete)
+
+
+def analyze_sets(data: StudyData, settings: Settings = Settings()) -> SetsAnalysis:
+    """Every preset set of the file analysed on its own (Table 2 each), then, with two sets,
+    the comparison of the second against the first (:func:`respira.study.compare.compare`)."""
+    if len(data.presets) <= 1:
+        return SetsAnalysis(data.source, settings, (analyze(data, settings),))
+    from . import compare
+
+    sets = tuple(replace(analyze(data.subset(p), settings), labelled=True) for p in data.presets)
+    return SetsAnalysis(data.source, settings, sets, compare.compare(data, settings))

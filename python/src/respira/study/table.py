@@ -72,8 +72,9 @@ def table2_rows(analysis: Analysis) -> list[tuple[str, str, str, str, str]]:
 def caption(analysis: Analysis) -> str:
     n = common_n(analysis)
     size = f"N = {n}" if n is not None else f"N = {analysis.participants} participants; n per state as shown"
+    label = f" (preset set {analysis.presets})" if analysis.labelled else ""
     return (
-        f"Table 2. Descriptive statistics, statistical significance and effect sizes for all the "
+        f"Table 2{label}. Descriptive statistics, statistical significance and effect sizes for all the "
         f"affective states ({size}; {analysis.source})."
     )
 
@@ -364,3 +365,286 @@ def warnings_text(analysis: Analysis) -> list[str]:
             f"{'s' if len(big) != 1 else ''} (n up to {max(big)}), and --normality sw decides by it"
         )
     return out
+
+
+# ----- two preset sets ------------------------------------------------------------------------
+SETS_HEADER = (
+    "Variables",
+    "Mean d {first}",
+    "Mean d {second}",
+    "Difference",
+    "Test",
+    "Statistic",
+    "Sig. 2-sd (r)",
+    "N",
+)
+SETS_MARK = {"t": "a", "wilcoxon": "b", "welch": "w", "mann-whitney": "u", "": ""}
+SETS_TEST = {
+    "t": "paired t",
+    "wilcoxon": "Wilcoxon",
+    "welch": "Welch t",
+    "mann-whitney": "Mann–Whitney",
+    "": "–",
+}
+
+
+def sets_noted(res) -> bool:
+    """Whether a comparison row needs the note ``c``: no test, or a rank test for want of variance."""
+    return res.test == "" or res.reason.startswith("every difference is the same")
+
+
+def sets_marks(res, alpha: float) -> str:
+    return ("*" if res.significant(alpha) else "") + SETS_MARK[res.test] + ("c" if sets_noted(res) else "")
+
+
+def sets_statistic(res) -> str:
+    """``t(40) = 2.31`` (Welch's df with one decimal), ``Z = 2.31``, or "–"."""
+    if res.test in ("t", "welch"):
+        df = f"{res.df:.0f}" if res.test == "t" else f"{res.df:.1f}"
+        return f"t({df}) = {num(res.statistic)}"
+    if res.test in ("wilcoxon", "mann-whitney"):
+        return f"Z = {num(res.statistic)}"
+    return "–"
+
+
+def sets_n(res) -> str:
+    return str(res.n_first) if res.design == "within" else f"{res.n_first} + {res.n_second}"
+
+
+def sets_header(comparison) -> tuple[str, ...]:
+    return tuple(h.format(first=comparison.first, second=comparison.second) for h in SETS_HEADER)
+
+
+def sets_rows(comparison) -> list[tuple[str, ...]]:
+    """(state name, marks, mean d first, mean d second, difference, test, statistic, sig (r), N)."""
+    alpha = comparison.settings.alpha
+    return [
+        (
+            _name(r.state),
+            sets_marks(r, alpha),
+            num(r.first_mean),
+            num(r.second_mean),
+            num(r.difference),
+            SETS_TEST[r.test],
+            sets_statistic(r),
+            f"{num(r.p, 3)} ({num(r.r, 3)})",
+            sets_n(r),
+        )
+        for r in comparison.results
+    ]
+
+
+def sets_caption(comparison) -> str:
+    c = comparison
+    if c.design == "within":
+        who = f"within subjects: {c.in_both} participants rated both sets"
+        if c.left_out:
+            who += f", {c.left_out} rated one only and are left out"
+    else:
+        who = f"between subjects: {c.only_first} participants rated {c.first}, {c.only_second} {c.second}"
+    return (
+        f"Table 3. The preset sets compared per state: the effect d = expressive − control of "
+        f"{c.second} against that of {c.first} ({who}; {c.source})."
+    )
+
+
+def sets_footnotes(comparison) -> list[str]:
+    c, s = comparison, comparison.settings
+    n_text = {
+        "pairs": "N = the pairs tested",
+        "nonzero": "N = the pairs with a non-zero difference",
+        "observations": "N = 2 × the pairs tested",
+    }[s.n_for_r]
+    notes = [
+        f"Mean d: the mean of expressive − control per participant; Difference = mean d {c.second} − "
+        f"mean d {c.first}; N: "
+        + (
+            "the participants with both ratings of the state in both sets."
+            if c.design == "within"
+            else f"the participants with both ratings of the state, {c.first} + {c.second}."
+        ),
+        f"*Significant difference, p < {s.alpha:g} (two-sided, not adjusted; Holm-adjusted p in "
+        f"comparison.csv).",
+    ]
+    if c.design == "within":
+        notes += [
+            f"aDependent t-test of d {c.second} − d {c.first}; r = √(t²/(t²+df)).",
+            f"bWilcoxon Signed Ranks test of d {c.second} − d {c.first} (normality of those differences "
+            f"rejected); r = |Z|/√N, {n_text}.",
+        ]
+    else:
+        notes += [
+            "wWelch's t-test of the two samples of d; r = √(t²/(t²+df)) with Welch's df.",
+            "uMann–Whitney U test of the two samples of d (normality rejected in a set); r = |Z|/√N, "
+            "N = both sets' participants.",
+        ]
+    why = [f"{_name(r.state)}: {r.reason}." for r in c.results if sets_noted(r)]
+    return notes + (["c" + " ".join(why)] if why else [])
+
+
+def sets_markdown(comparison) -> str:
+    """Table 3 (the comparison) in Markdown."""
+    head = sets_header(comparison)
+    lines = [
+        f"**{sets_caption(comparison)}**",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|---|" + "---:|" * (len(head) - 1),
+    ]
+    for name, mk, *cells in sets_rows(comparison):
+        lines.append(f"| {name}{f'<sup>{mk}</sup>' if mk else ''} | " + " | ".join(cells) + " |")
+    lines.append("")
+    for note in sets_footnotes(comparison):
+        if note[0] in "*abwuc" and not note.startswith("Mean"):
+            lines.append(f"<sup>{note[0]}</sup>{note[1:]}  ")
+        else:
+            lines.append(f"{note}  ")
+    return "\n".join(lines).rstrip() + "\n"
+
+
+SETS_COLUMNS = (
+    "state",
+    "design",
+    "first",
+    "second",
+    "n_first",
+    "n_second",
+    "first_mean_d",
+    "second_mean_d",
+    "difference",
+    "test",
+    "reason",
+    "statistic",
+    "df",
+    "p",
+    "p_holm",
+    "r",
+    "r_n",
+    "u",
+    "significant",
+    "normality_a_ks_d",
+    "normality_a_ks_p",
+    "normality_a_sw_w",
+    "normality_a_sw_p",
+    "normality_b_ks_d",
+    "normality_b_ks_p",
+    "normality_b_sw_w",
+    "normality_b_sw_p",
+)
+
+
+def _cell(v: object) -> object:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return "" if not math.isfinite(v) else repr(v)
+    return v
+
+
+def sets_csv(comparison) -> str:
+    """Every number of the comparison at full precision (``repr``; NaN empty). normality_a: of the
+    paired differences (within) or of the first set's d (between); normality_b: the second set's."""
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(SETS_COLUMNS)
+    alpha = comparison.settings.alpha
+    for r in comparison.results:
+        nms = list(r.normality) + [None] * (2 - len(r.normality))
+        norm_cells = []
+        for nm in nms:
+            norm_cells += [math.nan] * 4 if nm is None else [nm.ks_d, nm.ks_p, nm.sw_w, nm.sw_p]
+        row = [
+            r.state,
+            r.design,
+            comparison.first,
+            comparison.second,
+            r.n_first,
+            r.n_second,
+            r.first_mean,
+            r.second_mean,
+            r.difference,
+            r.test,
+            r.reason,
+            r.statistic,
+            r.df,
+            r.p,
+            r.p_holm,
+            r.r,
+            r.r_n if r.r_n else "",
+            r.u,
+            r.significant(alpha),
+            *norm_cells,
+        ]
+        w.writerow([_cell(v) for v in row])
+    return out.getvalue()
+
+
+def sets_warnings(comparison) -> list[str]:
+    """The comparison's stderr lines: participants left out, states without a test."""
+    c = comparison
+    out = []
+    if c.mixed:
+        parts = []
+        if c.only_first:
+            parts.append(f"{c.only_first} rated only {c.first}")
+        if c.only_second:
+            parts.append(f"{c.only_second} rated only {c.second}")
+        out.append(
+            f"comparison: within subjects on the {c.in_both} participants who rated both sets; "
+            f"{c.left_out} left out ({', '.join(parts)})"
+        )
+    out += [f"comparison, {r.state}: {r.reason}" for r in c.results if sets_noted(r)]
+    return out
+
+
+def sets_analysis_markdown(sets_analysis) -> str:
+    """What ``analyze`` prints: Table 2 (each set's, labelled), then Table 3 for two sets."""
+    if sets_analysis.single is not None:
+        return markdown(sets_analysis.single)
+    parts = [markdown(a) for a in sets_analysis.sets]
+    if sets_analysis.comparison is not None:
+        parts.append(sets_markdown(sets_analysis.comparison))
+    return "\n".join(parts)
+
+
+def sets_analysis_warnings(sets_analysis) -> list[str]:
+    if sets_analysis.single is not None:
+        return warnings_text(sets_analysis.single)
+    out = [f"{a.presets}: {line}" for a in sets_analysis.sets for line in warnings_text(a)]
+    if sets_analysis.comparison is not None:
+        out += sets_warnings(sets_analysis.comparison)
+    return out
+
+
+def _prefixed_csv(texts: list[tuple[str, str]], column: str) -> str:
+    """CSV texts of the same header joined, with a first column naming each one's set."""
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    for k, (presets, text) in enumerate(texts):
+        rows = list(csv.reader(io.StringIO(text)))
+        if k == 0:
+            w.writerow([column, *rows[0]])
+        for row in rows[1:]:
+            w.writerow([presets, *row])
+    return out.getvalue()
+
+
+def sets_table2_csv(sets_analysis) -> str:
+    if sets_analysis.single is not None:
+        return table2_csv(sets_analysis.single)
+    return _prefixed_csv([(a.presets, table2_csv(a)) for a in sets_analysis.sets], "Presets")
+
+
+def sets_results_csv(sets_analysis) -> str:
+    if sets_analysis.single is not None:
+        return results_csv(sets_analysis.single)
+    return _prefixed_csv([(a.presets, results_csv(a)) for a in sets_analysis.sets], "presets")
+
+
+def sets_markdown_report(sets_analysis) -> str:
+    if sets_analysis.single is not None:
+        return markdown_report(sets_analysis.single)
+    parts = [markdown_report(a) for a in sets_analysis.sets]
+    if sets_analysis.comparison is not None:
+        parts.append(sets_markdown(sets_analysis.comparison))
+    return "\n".join(parts)
