@@ -640,7 +640,11 @@ def test_the_store_refuses_what_the_checks_let_through(db):
     """The database's own constraints: a rating out of range never lands, even past the API."""
 
     def bad(tx):
-        tx.execute("INSERT INTO ratings VALUES ('P', 'joy', 'control', 1, 11, 0, 0, 'r-0123456789abcdef')")
+        tx.execute(
+            "INSERT INTO ratings (participant, state, condition, position, rating, response_time_ms, "
+            "rated_ms, request_id, presets) VALUES ('P', 'joy', 'control', 1, 11, 0, 0, 'r-0123456789abcdef', "
+            "'paper2010')"
+        )
 
     before = snapshot(db)
     with pytest.raises(Exception):  # noqa: B017 - sqlite3.IntegrityError or psycopg's CheckViolation
@@ -655,6 +659,7 @@ def test_the_store_refuses_what_the_checks_let_through(db):
         "response_time_ms",
         "rated_at",
         "play_to_rating_ms",
+        "presets",
     )
 
 
@@ -911,7 +916,7 @@ def test_the_server_keeps_its_own_play_to_rating_time(client, db):
         # the fake clock adds what the test skipped to real time, which goes on a few ms
         assert least <= row["play_to_rating_ms"] < least + 5000, (row, least)
     csv_head = client.get("/api/admin/ratings.csv", headers=ADMIN).text.splitlines()[0]
-    assert csv_head.split(",") == list(store.RATING_COLUMNS) and csv_head.endswith(",play_to_rating_ms")
+    assert csv_head.split(",") == list(store.RATING_COLUMNS) and ",play_to_rating_ms," in csv_head
 
 
 def test_the_docs_define_response_time_ms_alike():

@@ -199,11 +199,11 @@ def test_export_matches_the_admin_view(client, db_url, capsys, tmp_path):
     csv_lines = client.get("/api/admin/ratings.csv", headers=ADMIN).text.splitlines()
     assert (
         csv_lines[0]
-        == "participant,state,condition,position,rating,response_time_ms,rated_at,play_to_rating_ms"
+        == "participant,state,condition,position,rating,response_time_ms,rated_at,play_to_rating_ms,presets"
         and len(csv_lines) == 5
     )
     assert re.fullmatch(
-        r"P\w{10},[a-z]+,(control|expressive),1,3,1200,\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z,\d+",
+        r"P\w{10},[a-z]+,(control|expressive),1,3,1200,\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z,\d+,paper2010",
         csv_lines[1],
     )
     # the analysis reads the export as it is (the extra column is allowed)

@@ -1,13 +1,19 @@
 """The survey's commands: ``respira study serve``, ``export`` and ``placeholders`` (the ``survey``
 extra).
 
-    respira study serve [--db URL] [--stimuli DIR] [--host H] [--port P] [--admin-token T]
+    respira study serve [--db URL] [--stimuli DIR [--stimuli DIR --design within|between]]
+                        [--host H] [--port P] [--admin-token T]
                         [--completion-url URL] [--consent FILE] [--dist DIR]
                         [--allowed-host NAME]... [--max-connections N] [--read-timeout S]
                         [--platform-id-days D] [--workers N]
     respira study export [--db URL | --stimuli DIR] [--table ratings|participants]
                          [--format csv|json] [-o FILE]
-    respira study placeholders DIR [--seconds S]
+    respira study placeholders DIR [--seconds S] [--presets NAME]
+
+``--stimuli`` names a folder of one preset set (its ``manifest.json``'s ``"presets"``; none:
+paper2010). Given twice (one folder per set) the survey runs both sets, ``--design within``
+(every participant rates all 56 videos) or ``--design between`` (each participant is assigned
+one set, to the set fewer sessions have started).
 
 ``--db`` is ``sqlite:///FILE`` (the default: ``survey.sqlite3`` next to the stimuli folder) or
 ``postgresql://USER@HOST:PORT/DB``. The admin token comes from ``--admin-token``, else from
@@ -46,8 +52,17 @@ def register_study(sub: argparse._SubParsersAction) -> None:
     serve.add_argument(
         "--stimuli",
         type=Path,
-        default=DEFAULT_STIMULI,
-        help="folder of the 28 videos <state>_<condition>.mp4 (default: out/stimuli)",
+        action="append",
+        default=None,
+        metavar="DIR",
+        help="folder of one preset set's 28 videos <state>_<condition>.mp4 (default: out/stimuli); "
+        "twice for both sets (with --design)",
+    )
+    serve.add_argument(
+        "--design",
+        choices=("within", "between"),
+        help="with two --stimuli folders: within (every participant rates both sets) or between "
+        "(each participant is assigned one set, balanced)",
     )
     serve.add_argument("--host", default="127.0.0.1", help="address to listen on (default: 127.0.0.1)")
     serve.add_argument("--port", type=int, default=8000, help="port (default: 8000; 0: any free port)")
@@ -113,6 +128,13 @@ def register_study(sub: argparse._SubParsersAction) -> None:
     )
     ph.add_argument("folder", type=Path)
     ph.add_argument("--seconds", type=float, default=3.0, help="length of each video (default: 3)")
+    ph.add_argument(
+        "--presets",
+        default=None,
+        metavar="NAME",
+        help="the preset set the folder stands for (its manifest.json; default: paper2010); "
+        "each set's placeholders differ from the other's",
+    )
 
 
 def _whole(lo: int, hi: int):
@@ -173,7 +195,7 @@ def _admin_token(args: argparse.Namespace) -> tuple[str, Path | None]:
         if len(token) < MIN_TOKEN:
             raise CliError(f"the admin token must have at least {MIN_TOKEN} characters")
         return token, None
-    path = Path(args.stimuli).resolve().parent / "admin-token"
+    path = Path(_folders(args)[0]).resolve().parent / "admin-token"
     try:
         if path.exists():
             if path.stat().st_mode & 0o077:
@@ -195,13 +217,25 @@ def _admin_token(args: argparse.Namespace) -> tuple[str, Path | None]:
     return token, path
 
 
+def _folders(args: argparse.Namespace) -> list[Path]:
+    """The ``--stimuli`` folders (default: ``out/stimuli``)."""
+    return list(args.stimuli or [DEFAULT_STIMULI])
+
+
 def run_serve(args: argparse.Namespace) -> int:
-    from ..survey.config import Config, StimuliError, default_db_url, default_dist
+    from ..survey.config import Config, StimuliError, check_design, default_db_url, default_dist
     from ..survey.db import DatabaseError
     from ..survey.http import Limits, effective_limits, serve
     from ..survey.server import create_app
 
-    db_url = args.db or default_db_url(args.stimuli)
+    folders = _folders(args)
+    if len(folders) > 2:
+        raise CliError(f"--stimuli was given {len(folders)} times: one folder per preset set, two at most")
+    try:
+        check_design(args.design, len(folders))
+    except StimuliError as error:
+        raise CliError(str(error)) from None
+    db_url = args.db or default_db_url(folders[0])
     if args.workers > 1 and not db_url.lower().startswith(("postgresql:", "postgres:")):
         raise CliError(
             f"--workers {args.workers} needs PostgreSQL (--db postgresql://USER@HOST:PORT/DB): "
@@ -221,7 +255,9 @@ def run_serve(args: argparse.Namespace) -> int:
     )
     config = Config(
         db_url=db_url,
-        stimuli_dir=args.stimuli,
+        stimuli_dir=folders[0],
+        stimuli_dirs=tuple(folders),
+        design=args.design,
         admin_token=token,
         completion_url=args.completion_url,
         consent_html=consent,
@@ -253,9 +289,13 @@ def run_serve(args: argparse.Namespace) -> int:
         raise CliError(f"cannot listen on {args.host}:{args.port}: {error.strerror or error}") from None
     host, port = sock.getsockname()[:2]
     shown = f"[{host}]" if ":" in host else host
+    survey = app.survey
+    sets = " and ".join(survey.sets)
+    what = f"{sets}, {survey.design}-subjects" if survey.design != "single" else sets
     lines = [
         f"respira study: survey on http://{shown}:{port}/  admin view on http://{shown}:{port}/admin  "
-        f"database {app.survey.db.url}" + (f"  ({args.workers} worker processes)" if args.workers > 1 else "")
+        f"database {survey.db.url}  stimuli {what} ({survey.n_trials} videos each)"
+        + (f"  ({args.workers} worker processes)" if args.workers > 1 else "")
     ]
     if token_file is not None:
         lines.append(f"respira study: admin token in {token_file} (set RESPIRA_ADMIN_TOKEN to choose one)")
@@ -304,12 +344,17 @@ def run_export(args: argparse.Namespace) -> int:
 
 
 def run_placeholders(args: argparse.Namespace) -> int:
+    from ..library import PRESET_SETS
     from ..survey.placeholders import make_stimuli
 
     if not 0.1 <= args.seconds <= 60:
         raise CliError(f"--seconds {args.seconds} is not from 0.1 to 60")
-    make_stimuli(args.folder, args.seconds)
+    if args.presets is not None and args.presets not in PRESET_SETS:
+        raise CliError(f"--presets {args.presets!r} is not a preset set ({', '.join(PRESET_SETS)})")
+    make_stimuli(args.folder, args.seconds, presets=args.presets)
+    of = f" of {args.presets}" if args.presets else ""
     print(
-        f"respira study: wrote 28 placeholder videos of {args.seconds:g} s to {args.folder}", file=sys.stderr
+        f"respira study: wrote 28 placeholder videos{of} of {args.seconds:g} s to {args.folder}",
+        file=sys.stderr,
     )
     return 0

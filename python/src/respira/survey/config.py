@@ -7,13 +7,21 @@ list is open-ended (the 61–70 age band, Oceania) and with "prefer not to say" 
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..library import CONDITIONS, STATES
+from ..library import CONDITIONS, DEFAULT_PRESETS, PRESET_SETS, STATES
 
+#: the trials of one preset set: each state in each condition
 N_TRIALS = 2 * len(STATES)
+#: the most trials a participant can have: every set (a within-subjects design)
+MAX_TRIALS = N_TRIALS * len(PRESET_SETS)
+
+#: how a survey serves its sets: ``single`` (one set for everyone), ``within`` (every
+#: participant rates every set) or ``between`` (each participant is assigned one set)
+DESIGNS = ("single", "within", "between")
 
 RATING_MIN, RATING_MAX = 1, 10
 RATING_LOW = "not experiencing the affective state at all"
@@ -79,7 +87,8 @@ PLATFORM_ID_DAYS = 30
 
 
 class StimuliError(ValueError):
-    """The stimuli folder is missing videos, or holds one that is not a playable MP4."""
+    """A stimuli folder is missing videos, holds one that is not a playable MP4, or has a
+    manifest that cannot be read; two folders are of one set, or share a video."""
 
 
 @dataclass(frozen=True)
@@ -88,7 +97,8 @@ class Stimulus:
     condition: str
     path: Path
     duration_ms: int
-    key: str  # the URL name: the file's SHA-256 (content-addressed, reveals no condition)
+    key: str  # the URL name: the file's SHA-256 (content-addressed, reveals no condition or set)
+    presets: str = DEFAULT_PRESETS  # the preset set the video shows
 
     @property
     def url(self) -> str:
@@ -113,11 +123,37 @@ def mp4_duration_ms(path: Path) -> int:
     return round(length * 1000)
 
 
-def load_stimuli(folder: Path) -> dict[tuple[str, str], Stimulus]:
-    """The 28 videos ``<state>_<condition>.mp4`` of ``folder``: checked, timed and keyed."""
+def folder_presets(folder: Path) -> str:
+    """The preset set of a stimuli folder: its ``manifest.json``'s ``"presets"`` field (a
+    manifest without the field, or a folder without a manifest, is ``paper2010``)."""
+    path = Path(folder) / "manifest.json"
+    if not path.exists():
+        return DEFAULT_PRESETS
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as error:
+        reason = getattr(error, "strerror", None) or error
+        raise StimuliError(f"{path}: not a readable manifest ({reason})") from None
+    if not isinstance(doc, dict):
+        raise StimuliError(f"{path}: not a readable manifest (a JSON object was expected)")
+    name = doc.get("presets", DEFAULT_PRESETS)
+    if name not in PRESET_SETS:
+        shown = json.dumps(name, ensure_ascii=False)
+        shown = shown if len(shown) <= 40 else shown[:37] + "..."
+        raise StimuliError(
+            f'{path}: "presets" is {shown}, not the name of a preset set ({", ".join(PRESET_SETS)})'
+        )
+    return name
+
+
+def load_stimuli(folder: Path, presets: str | None = None) -> dict[tuple[str, str], Stimulus]:
+    """The 28 videos ``<state>_<condition>.mp4`` of ``folder``: checked, timed and keyed. Their
+    set is ``presets``, else the folder's manifest's (:func:`folder_presets`)."""
     folder = Path(folder)
     if not folder.is_dir():
         raise StimuliError(f"stimuli folder {str(folder)!r} does not exist")
+    if presets is None:
+        presets = folder_presets(folder)
     missing = [f"{s}_{c}.mp4" for s in STATES for c in CONDITIONS if not (folder / f"{s}_{c}.mp4").is_file()]
     if missing:
         raise StimuliError(
@@ -135,8 +171,44 @@ def load_stimuli(folder: Path) -> dict[tuple[str, str], Stimulus]:
                     f"{path.name} and {seen[key]} are the same file: the conditions must differ"
                 )
             seen[key] = path.name
-            stimuli[state, condition] = Stimulus(state, condition, path, mp4_duration_ms(path), key)
+            stimuli[state, condition] = Stimulus(state, condition, path, mp4_duration_ms(path), key, presets)
     return stimuli
+
+
+def load_stimulus_sets(folders: tuple[Path, ...] | list[Path]) -> dict[str, dict[tuple[str, str], Stimulus]]:
+    """The videos of one folder per preset set: set → (state, condition) → Stimulus, in the
+    order of ``folders``. Two folders of one set, or one video in two sets, are refused."""
+    folders = [Path(f) for f in folders]
+    if not folders:
+        raise StimuliError("no stimuli folder was given")
+    if len(folders) > len(PRESET_SETS):
+        raise StimuliError(
+            f"{len(folders)} stimuli folders were given; there are {len(PRESET_SETS)} preset sets "
+            f"({', '.join(PRESET_SETS)}), one folder each"
+        )
+    sets: dict[str, dict[tuple[str, str], Stimulus]] = {}
+    where: dict[str, Path] = {}
+    for folder in folders:
+        if not folder.is_dir():
+            raise StimuliError(f"stimuli folder {str(folder)!r} does not exist")
+        name = folder_presets(folder)
+        if name in sets:
+            raise StimuliError(
+                f"stimuli folders {str(where[name])!r} and {str(folder)!r} are both of the preset set "
+                f'{name} (manifest.json\'s "presets"; none means {DEFAULT_PRESETS}): give one folder per set'
+            )
+        where[name] = folder
+        sets[name] = load_stimuli(folder, name)
+    seen: dict[str, Path] = {}
+    for stimuli in sets.values():
+        for stim in stimuli.values():
+            if stim.key in seen and seen[stim.key] != stim.path:
+                raise StimuliError(
+                    f"{seen[stim.key]} and {stim.path} are the same file: "
+                    "the videos of the two sets must differ"
+                )
+            seen[stim.key] = stim.path
+    return sets
 
 
 def default_db_url(stimuli: Path) -> str:
@@ -149,8 +221,12 @@ class Config:
     """Everything ``respira study serve`` is started with."""
 
     db_url: str
-    stimuli_dir: Path
+    stimuli_dir: Path  # the first (or only) stimuli folder
     admin_token: str
+    #: every stimuli folder, one per preset set (empty: ``stimuli_dir`` alone)
+    stimuli_dirs: tuple[Path, ...] = ()
+    #: ``within`` or ``between`` with two folders; ``single`` (or None) with one
+    design: str | None = None
     completion_url: str | None = None
     consent_html: str | None = None  # the consent page's text (HTML); None: the built-in one
     dist_dir: Path = field(default_factory=lambda: default_dist())
@@ -161,6 +237,27 @@ class Config:
     #: the Host header's names this server answers for (DNS rebinding: anything else is 421)
     allowed_hosts: tuple[str, ...] = ("127.0.0.1", "localhost", "::1")
     drain_grace: float = 3.0  # seconds a write may still begin once shutdown has begun
+
+    def folders(self) -> tuple[Path, ...]:
+        """The stimuli folders, one per preset set."""
+        return tuple(Path(f) for f in self.stimuli_dirs) or (Path(self.stimuli_dir),)
+
+
+def check_design(design: str | None, n_sets: int) -> str:
+    """The survey's design for ``n_sets`` sets of stimuli: ``single`` for one, the given
+    ``within`` or ``between`` for two; StimuliError otherwise."""
+    if n_sets == 1:
+        if design not in (None, "single"):
+            raise StimuliError(
+                f"--design {design} needs two stimuli folders (one per preset set); one was given"
+            )
+        return "single"
+    if design not in ("within", "between"):
+        raise StimuliError(
+            f"{n_sets} stimuli folders need --design within (every participant rates both sets) "
+            "or --design between (each participant is assigned one set)"
+        )
+    return design
 
 
 def default_dist() -> Path:

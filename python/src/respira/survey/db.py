@@ -39,13 +39,12 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import urlsplit
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 
-SCHEMA = (
-    """CREATE TABLE IF NOT EXISTS meta (
-        key TEXT PRIMARY KEY,
-        value TEXT NOT NULL)""",
-    """CREATE TABLE IF NOT EXISTS participants (
+#: the most trials a participant has (every preset set: a within-subjects design; config.MAX_TRIALS)
+_MAX_POSITION = 56
+
+_PARTICIPANTS = """CREATE TABLE IF NOT EXISTS participants (
         id TEXT PRIMARY KEY,
         code_hash TEXT NOT NULL UNIQUE,
         age TEXT NOT NULL,
@@ -61,18 +60,24 @@ SCHEMA = (
         completed_ms BIGINT,
         completion_code TEXT,
         saves INTEGER NOT NULL DEFAULT 0,
-        resumes INTEGER NOT NULL DEFAULT 0)""",
-    """CREATE TABLE IF NOT EXISTS trials (
+        resumes INTEGER NOT NULL DEFAULT 0,
+        design TEXT NOT NULL DEFAULT 'single' CHECK (design IN ('single', 'within', 'between')),
+        presets TEXT)"""
+
+# {name}: the table's name (the upgrade to version 3 builds them beside the old ones)
+_TRIALS = """CREATE TABLE IF NOT EXISTS {name} (
         participant TEXT NOT NULL REFERENCES participants (id),
-        position INTEGER NOT NULL CHECK (position BETWEEN 1 AND 28),
+        position INTEGER NOT NULL CHECK (position BETWEEN 1 AND {max_position}),
         state TEXT NOT NULL,
         condition TEXT NOT NULL CHECK (condition IN ('control', 'expressive')),
         play_id TEXT,
         play_ms BIGINT,
         plays INTEGER NOT NULL DEFAULT 0,
+        presets TEXT NOT NULL,
         PRIMARY KEY (participant, position),
-        UNIQUE (participant, state, condition))""",
-    """CREATE TABLE IF NOT EXISTS ratings (
+        UNIQUE (participant, presets, state, condition))"""
+
+_RATINGS = """CREATE TABLE IF NOT EXISTS {name} (
         participant TEXT NOT NULL,
         state TEXT NOT NULL,
         condition TEXT NOT NULL,
@@ -82,9 +87,21 @@ SCHEMA = (
         rated_ms BIGINT NOT NULL,
         request_id TEXT NOT NULL UNIQUE,
         play_to_rating_ms BIGINT CHECK (play_to_rating_ms >= 0),
-        PRIMARY KEY (participant, state, condition),
+        presets TEXT NOT NULL,
+        PRIMARY KEY (participant, presets, state, condition),
         UNIQUE (participant, position),
-        FOREIGN KEY (participant, position) REFERENCES trials (participant, position))""",
+        FOREIGN KEY (participant, position) REFERENCES {trials} (participant, position))"""
+
+SCHEMA = (
+    """CREATE TABLE IF NOT EXISTS meta (
+        key TEXT PRIMARY KEY,
+        value TEXT NOT NULL)""",
+    # design: how the session's sets were chosen (config.DESIGNS); presets: its one set (single,
+    # between), NULL when it rates every set (within)
+    _PARTICIPANTS,
+    # presets: the preset set of the trial's video; a participant's positions run over all sets
+    _TRIALS.format(name="trials", max_position=_MAX_POSITION),
+    _RATINGS.format(name="ratings", trials="trials"),
     # the replay ledger: request_id is the request's key (codes.request_key: the SHA-256 of the id
     # the client made); fingerprint what it asked (codes.fingerprint); answer its result (JSON),
     # which the same request sent again gets back
@@ -122,8 +139,38 @@ def _migrate_1(tx: Tx) -> None:
         )
 
 
+def _migrate_2(tx: Tx) -> None:
+    """Schema 2 → 3: two preset sets. Trials and ratings name the set of their video (every row
+    of version 2 is ``paper2010``, the only set then), a participant's positions run to 56, and
+    a participant rates each (set, state, condition) once; participants keep their design
+    (``single`` before) and their set. Trials and ratings are built anew beside the old tables
+    (SQLite cannot change a table's keys in place), filled from them, and take their names."""
+    tx.execute(
+        "ALTER TABLE participants ADD COLUMN design TEXT NOT NULL DEFAULT 'single' "
+        "CHECK (design IN ('single', 'within', 'between'))"
+    )
+    tx.execute("ALTER TABLE participants ADD COLUMN presets TEXT")
+    tx.execute("UPDATE participants SET presets = 'paper2010'")
+    tx.execute(_TRIALS.format(name="trials_v3", max_position=_MAX_POSITION))
+    tx.execute(
+        "INSERT INTO trials_v3 (participant, position, state, condition, play_id, play_ms, plays, presets) "
+        "SELECT participant, position, state, condition, play_id, play_ms, plays, 'paper2010' FROM trials"
+    )
+    tx.execute(_RATINGS.format(name="ratings_v3", trials="trials_v3"))
+    tx.execute(
+        "INSERT INTO ratings_v3 (participant, state, condition, position, rating, response_time_ms, "
+        "rated_ms, request_id, play_to_rating_ms, presets) SELECT participant, state, condition, position, "
+        "rating, response_time_ms, rated_ms, request_id, play_to_rating_ms, 'paper2010' FROM ratings"
+    )
+    tx.execute("DROP TABLE ratings")
+    tx.execute("DROP TABLE trials")
+    # SQLite rewrites ratings_v3's reference to trials_v3 (PostgreSQL's follows the table itself)
+    tx.execute("ALTER TABLE trials_v3 RENAME TO trials")
+    tx.execute("ALTER TABLE ratings_v3 RENAME TO ratings")
+
+
 #: version → the function that brings a database of that version to the next one
-MIGRATIONS: dict[int, Callable[[Tx], None]] = {1: _migrate_1}
+MIGRATIONS: dict[int, Callable[[Tx], None]] = {1: _migrate_1, 2: _migrate_2}
 
 
 class DatabaseError(RuntimeError):

@@ -29,7 +29,7 @@ from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from ..library import STATES
+from ..library import DEFAULT_PRESETS, STATES
 from . import codes, store
 from .config import (
     DEMOGRAPHICS,
@@ -42,7 +42,8 @@ from .config import (
     RATING_MAX,
     RATING_MIN,
     Config,
-    load_stimuli,
+    check_design,
+    load_stimulus_sets,
 )
 from .db import Database, DatabaseBusy, DatabaseError, open_database
 from .store import Refusal
@@ -166,10 +167,17 @@ class Survey:
         self.draining = False  # shutdown has begun
         self._drain_over = False  # and drain_grace seconds have passed
         self._writing: set = set()  # database operations waiting to begin (their futures)
-        self.stimuli = load_stimuli(config.stimuli_dir)
+        sets = load_stimulus_sets(config.folders())
+        self.design = check_design(config.design, len(sets))
+        self.sets = tuple(sets)  # the preset sets served, in the order of their folders
+        # (set, state, condition) → its video
+        self.stimuli = {(name, *k): stim for name, videos in sets.items() for k, stim in videos.items()}
         self.by_key = {s.key: s for s in self.stimuli.values()}
         self.min_watch = {k: s.min_watch_ms for k, s in self.stimuli.items()}
-        self.watch_ms = sum(self.min_watch.values())  # every participant watches all 28
+        # each set's videos' length in all: a participant watches each of their sets once
+        self.watch = {name: sum(s.min_watch_ms for s in videos.values()) for name, videos in sets.items()}
+        # a participant's trials: every set's in a within-subjects design, else one set's
+        self.n_trials = N_TRIALS * (len(self.sets) if self.design == "within" else 1)
         self.db: Database | None = None
         self.key = b""
 
@@ -254,7 +262,8 @@ class Survey:
     def decorate(self, session: dict) -> dict:
         """The session as the participant sees it: positions, states, what is rated — no
         condition, no video (the play answer names the one video to play)."""
-        session["watch_ms"] = self.watch_ms
+        if "watch_ms" not in session:  # an answer stored by schema version 2 (one set)
+            session["watch_ms"] = self.watch.get(DEFAULT_PRESETS, 0)
         if session["completed"] and self.config.completion_url:
             session["completion_url"] = self.config.completion_url
         return session
@@ -263,7 +272,7 @@ class Survey:
     async def study(self, request: Request) -> Response:
         study: dict[str, Any] = {
             "states": list(STATES),
-            "n_trials": N_TRIALS,
+            "n_trials": self.n_trials,
             "scale": {"min": RATING_MIN, "max": RATING_MAX, "low": RATING_LOW, "high": RATING_HIGH},
             "demographics": [
                 {
@@ -344,13 +353,15 @@ class Survey:
             code_hash,
             demographics,
             platform,
-            store.random_trials(),
+            self.design,
+            self.sets,
+            self.watch,
         )
         return SafeJSONResponse({"resume_code": code, "session": self.decorate(session)}, status_code=201)
 
     async def get_session(self, request: Request) -> Response:
         code_hash = self.code_hash(request)
-        return SafeJSONResponse(self.decorate(await self.read(store.session, code_hash)))
+        return SafeJSONResponse(self.decorate(await self.read(store.session, code_hash, self.watch)))
 
     def visit(self, kind: str):
         """``save``: the participant stops for now; ``resume``: they came back with their code."""
@@ -361,7 +372,7 @@ class Survey:
             request_id = _request_id(body)
             _only(body, "request_id")
             claim = store.Claim.of(request_id, kind, code_hash, {})
-            session = await self.write(store.note_visit, now_ms, claim, code_hash, kind)
+            session = await self.write(store.note_visit, now_ms, claim, code_hash, kind, self.watch)
             return SafeJSONResponse(self.decorate(session))
 
         return endpoint
@@ -370,11 +381,15 @@ class Survey:
         code_hash = self.code_hash(request)
         body = await _json(request)
         request_id = _request_id(body)
-        position = _int(body, "position", 1, N_TRIALS, f"a trial position from 1 to {N_TRIALS}")
+        position = _int(body, "position", 1, self.n_trials, f"a trial position from 1 to {self.n_trials}")
         _only(body, "request_id", "position")
         claim = store.Claim.of(request_id, "play", code_hash, {"position": position})
-        granted = await self.write(store.grant_play, now_ms, claim, code_hash, position)
-        stim = self.stimuli[granted["state"], granted["condition"]]  # the condition stays here
+        granted = await self.write(store.grant_play, now_ms, claim, code_hash, position, self.sets)
+        # the set and the condition stay here (a play granted by schema version 2: paper2010)
+        key = (granted.get("presets", DEFAULT_PRESETS), granted["state"], granted["condition"])
+        stim = self.stimuli.get(key)
+        if stim is None:
+            raise Refusal(409, "not_served", "the videos of this session are not on this server now")
         answer = {
             "position": granted["position"],
             "state": stim.state,
@@ -391,7 +406,7 @@ class Survey:
         code_hash = self.code_hash(request)
         body = await _json(request)
         request_id = _request_id(body)
-        position = _int(body, "position", 1, N_TRIALS, f"a trial position from 1 to {N_TRIALS}")
+        position = _int(body, "position", 1, self.n_trials, f"a trial position from 1 to {self.n_trials}")
         state = _choice(body, "state", STATES, "one of the 14 states")
         rating = _int(body, "rating", RATING_MIN, RATING_MAX)
         rt = _int(
@@ -435,8 +450,10 @@ class Survey:
 
     async def admin_progress(self, request: Request) -> Response:
         self.admin(request)
-        progress = await self.read(store.progress)
-        return SafeJSONResponse({**progress, "platform_id_days": self.config.platform_id_days})
+        progress = await self.read(store.progress, self.sets, self.n_trials)
+        return SafeJSONResponse(
+            {**progress, "design": self.design, "platform_id_days": self.config.platform_id_days}
+        )
 
     async def admin_forget(self, request: Request) -> Response:
         """Erase the platform ids of the completed sessions (after paying them)."""

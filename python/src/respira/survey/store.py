@@ -11,15 +11,22 @@ SHA-256 of each id, never the id (a creation's id gives its resume code: ``codes
 
 Rules the operations enforce (the participant is the one whose resume code came with the request):
 
-* ratings only for the participant's own 28 assigned trials, in their order: a play is granted
-  only for the first trial not rated yet, and a rating needs the id of that trial's latest play;
+* ratings only for the participant's own assigned trials (28 per preset set they rate), in their
+  order: a play is granted only for the first trial not rated yet, and a rating needs the id of
+  that trial's latest play;
 * a rating only once the video has had time to play: ``min_watch_ms`` (its length less
   ``PLAY_SLACK_MS``) must have passed on the server's clock between the play's grant and the
   rating's arrival. The grant's time is taken when its transaction runs, after the
   participant's row is locked and just before the commit — never when the request arrived,
   which may be long before under load; so no client can hold a play id for longer than
   the server counts;
-* one rating per (participant, state, condition), never changed afterwards.
+* one rating per (participant, set, state, condition), never changed afterwards.
+
+A participant's set comes with them: ``single`` (the one set the survey serves), ``within``
+(every set, interleaved) or ``between`` (one set each, to the set fewer have started); stored
+when they are created, so a resumed session keeps it. The participant never learns it: the
+trials, plays and ratings name positions and states, and the server finds the set and the
+condition of a rating from its trial.
 """
 
 from __future__ import annotations
@@ -31,9 +38,9 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
 
-from ..library import STATES
+from ..library import DEFAULT_PRESETS, STATES
 from . import codes
-from .config import CONDITIONS, N_TRIALS
+from .config import CONDITIONS
 from .db import Tx
 
 RATING_COLUMNS = (
@@ -45,6 +52,7 @@ RATING_COLUMNS = (
     "response_time_ms",
     "rated_at",
     "play_to_rating_ms",
+    "presets",
 )
 PARTICIPANT_COLUMNS = (
     "participant",
@@ -64,6 +72,8 @@ PARTICIPANT_COLUMNS = (
     "platform_session",
     "platform_sessions",
     "completion_code",
+    "design",
+    "presets",
 )
 
 
@@ -85,19 +95,42 @@ def iso(ms: int | None) -> str | None:
     return datetime.fromtimestamp(ms / 1000, UTC).isoformat(timespec="milliseconds").replace("+00:00", "Z")
 
 
-def random_trials() -> list[tuple[int, str, str]]:
-    """A participant's 28 trials ``(position, state, condition)``: the 14 states in a random
-    order, each state's two videos one after the other in a random order (from :mod:`secrets`)."""
+Trial = tuple[int, str, str, str]  # (position, state, condition, preset set)
+
+
+def random_trials(sets: tuple[str, ...] | list[str] = (DEFAULT_PRESETS,)) -> list[Trial]:
+    """A participant's trials ``(position, state, condition, set)``, 28 per set, drawn with
+    :mod:`secrets`: the pairs (set, state) in a random order, each pair's two videos (control
+    and expressive) one after the other in a random order. With one set this is the paper's
+    order: the 14 states shuffled, a state's two videos together. With two, the sets are
+    interleaved at random, and a state's two pairs are never next to each other (no four videos
+    of one state in a row): orders with such a neighbour are drawn again (about 3 draws)."""
     rng = secrets.SystemRandom()
-    states = list(STATES)
-    rng.shuffle(states)
-    trials = []
-    for state in states:
+    pairs = [(name, state) for name in sets for state in STATES]
+    while True:
+        rng.shuffle(pairs)
+        if len(sets) == 1 or all(a[1] != b[1] for a, b in zip(pairs, pairs[1:], strict=False)):
+            break
+    trials: list[Trial] = []
+    for name, state in pairs:
         pair = list(CONDITIONS)
         rng.shuffle(pair)
         for condition in pair:
-            trials.append((len(trials) + 1, state, condition))
+            trials.append((len(trials) + 1, state, condition, name))
     return trials
+
+
+def assign_between(tx: Tx, sets: tuple[str, ...]) -> str:
+    """The set of a new participant of a between-subjects design: the one that fewer sessions of
+    that design have started, ties broken at random. (The caller holds the assignment lock.)"""
+    started = dict.fromkeys(sets, 0)
+    for name, n in tx.all(
+        "SELECT presets, COUNT(*) FROM participants WHERE design = 'between' GROUP BY presets"
+    ):
+        if name in started:
+            started[name] = n
+    fewest = min(started.values())
+    return secrets.choice([name for name in sets if started[name] == fewest])
 
 
 # ----- keys and requests ----------------------------------------------------------------------
@@ -199,14 +232,25 @@ def create_participant(
     code_hash: str,
     demographics: dict[str, str],
     platform: dict[str, str | None] | None,
-    trials: list[tuple[int, str, str]],
+    design: str,
+    sets: tuple[str, ...],
+    watch: dict[str, int],
 ) -> dict[str, Any]:
-    """Store a consenting participant and their randomised trials; their session."""
+    """Store a consenting participant and their randomised trials; their session. ``design``
+    and ``sets`` are the survey's (``config.DESIGNS``; the sets it serves, in order): a
+    ``single`` or ``within`` participant rates every set, a ``between`` one is assigned one
+    (:func:`assign_between`). ``watch``: each set's videos' length in all (ms)."""
     pseudonym = codes.new_pseudonym()
     while tx.one("SELECT 1 FROM participants WHERE id = ?", (pseudonym,)):  # 2^-50: for form's sake
         pseudonym = codes.new_pseudonym()
     tx.lock_name(f"respira-request:{claim.key}")  # two creations with one id: one after the other
     _claim(tx, claim)
+    if design == "between":
+        tx.lock_name("respira-assign")  # two creations at once count the same sessions one after the other
+        rated = (assign_between(tx, sets),)
+    else:
+        rated = tuple(sets)
+    trials = random_trials(rated)
     now = clock()
     platform = platform or {}
     sessions = None
@@ -219,8 +263,8 @@ def create_participant(
             tx.execute(f"UPDATE participants SET platform_sessions = ? WHERE {same}", (sessions, *ids))
     tx.execute(
         "INSERT INTO participants (id, code_hash, age, gender, education, region, platform, "
-        "platform_pid, platform_study, platform_session, platform_sessions, started_ms) "
-        "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        "platform_pid, platform_study, platform_session, platform_sessions, started_ms, design, presets) "
+        "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
         (
             pseudonym,
             code_hash,
@@ -234,34 +278,35 @@ def create_participant(
             platform.get("session"),
             sessions,
             now,
+            design,
+            rated[0] if len(rated) == 1 else None,
         ),
     )
-    for position, state, condition in trials:
+    for position, state, condition, name in trials:
         tx.execute(
-            "INSERT INTO trials (participant, position, state, condition) VALUES (?, ?, ?, ?)",
-            (pseudonym, position, state, condition),
+            "INSERT INTO trials (participant, position, state, condition, presets) VALUES (?, ?, ?, ?, ?)",
+            (pseudonym, position, state, condition, name),
         )
-    return _answer(tx, claim, pseudonym, "start", now, _session(tx, Participant(pseudonym, None, None)))
+    session = _session(tx, Participant(pseudonym, None, None), watch)
+    return _answer(tx, claim, pseudonym, "start", now, session)
 
 
-def session(tx: Tx, code_hash: str) -> dict[str, Any]:
+def session(tx: Tx, code_hash: str, watch: dict[str, int]) -> dict[str, Any]:
     """Where the participant stands: their trials (rated or not), the next one, completion."""
     p = _participant(tx, code_hash, lock=False)
-    return _session(tx, p)
+    return _session(tx, p, watch)
 
 
-def _session(tx: Tx, p: Participant) -> dict[str, Any]:
+def _session(tx: Tx, p: Participant, watch: dict[str, int]) -> dict[str, Any]:
     rated = {
         pos: rating
         for pos, rating in tx.all("SELECT position, rating FROM ratings WHERE participant = ?", (p.id,))
     }
-    # positions and states only: nothing the participant receives names a condition
-    trials = [
-        {"position": pos, "state": state, "rated": pos in rated}
-        for pos, state in tx.all(
-            "SELECT position, state FROM trials WHERE participant = ? ORDER BY position", (p.id,)
-        )
-    ]
+    rows = tx.all(
+        "SELECT position, state, presets FROM trials WHERE participant = ? ORDER BY position", (p.id,)
+    )
+    # positions and states only: nothing the participant receives names a condition or a set
+    trials = [{"position": pos, "state": state, "rated": pos in rated} for pos, state, _ in rows]
     pending = [t["position"] for t in trials if not t["rated"]]
     return {
         "participant": p.id,
@@ -271,38 +316,47 @@ def _session(tx: Tx, p: Participant) -> dict[str, Any]:
         "next_position": pending[0] if pending else None,
         "completed": p.completed_ms is not None,
         "completion_code": p.completion_code,
+        # the videos' length in all (for the time the survey takes): each of its sets' once
+        "watch_ms": sum(watch.get(name, 0) for name in sorted({r[2] for r in rows})),
     }
 
 
-def note_visit(tx: Tx, clock: Clock, claim: Claim, code_hash: str, kind: str) -> dict[str, Any]:
+def note_visit(
+    tx: Tx, clock: Clock, claim: Claim, code_hash: str, kind: str, watch: dict[str, int]
+) -> dict[str, Any]:
     """``kind`` ``save`` (the participant chose to stop and come back) or ``resume`` (they came
     back with their code); counted for the progress view. Returns the session."""
     p = _participant(tx, code_hash, lock=True)
     _claim(tx, claim)
     column = {"save": "saves", "resume": "resumes"}[kind]
     tx.execute(f"UPDATE participants SET {column} = {column} + 1 WHERE id = ?", (p.id,))
-    return _answer(tx, claim, p.id, kind, clock(), _session(tx, p))
+    return _answer(tx, claim, p.id, kind, clock(), _session(tx, p, watch))
 
 
-def _standing(tx: Tx, participant: str) -> tuple[int | None, int]:
-    """(the first position not rated yet or None, how many are rated), in one query."""
-    nxt, rated = tx.one(
-        "SELECT MIN(CASE WHEN r.position IS NULL THEN t.position END), COUNT(r.position) "
+def _standing(tx: Tx, participant: str) -> tuple[int | None, int, int]:
+    """(the first position not rated yet or None, how many are rated, how many trials), in one
+    query."""
+    nxt, rated, total = tx.one(
+        "SELECT MIN(CASE WHEN r.position IS NULL THEN t.position END), COUNT(r.position), COUNT(*) "
         "FROM trials t LEFT JOIN ratings r ON r.participant = t.participant AND r.position = t.position "
         "WHERE t.participant = ?",
         (participant,),
     )
-    return nxt, rated
+    return nxt, rated, total
 
 
-def grant_play(tx: Tx, clock: Clock, claim: Claim, code_hash: str, position: int) -> dict[str, Any]:
+def grant_play(
+    tx: Tx, clock: Clock, claim: Claim, code_hash: str, position: int, served: tuple[str, ...]
+) -> dict[str, Any]:
     """Start (or restart) the video of trial ``position``, which must be the next one to rate.
-    The result names the trial's condition (to find its video): the server does not pass it on.
-    The grant's time is read now, with the participant's row locked, just before the commit."""
+    The result names the trial's set and condition (to find its video): the server does not
+    pass them on. ``served``: the sets whose videos the server has (a session of a set it no
+    longer serves is refused). The grant's time is read now, with the participant's row locked,
+    just before the commit."""
     p = _participant(tx, code_hash, lock=True)
     _claim(tx, claim)
     now = clock()
-    nxt, _ = _standing(tx, p.id)
+    nxt, _, _ = _standing(tx, p.id)
     if nxt is None:
         raise Refusal(409, "all_rated", "every video of this session is already rated")
     if position != nxt:
@@ -319,13 +373,27 @@ def grant_play(tx: Tx, clock: Clock, claim: Claim, code_hash: str, position: int
             f"trial {position} cannot be played before trial {nxt} is rated",
             next_position=nxt,
         )
+    (name,) = tx.one("SELECT presets FROM trials WHERE participant = ? AND position = ?", (p.id, position))
+    if name not in served:
+        raise Refusal(
+            409,
+            "not_served",
+            "the videos of this session are not on this server now (it was started with other stimuli); "
+            "please try again later",
+        )
     play_id = codes.new_token()
     state, condition = tx.one(
         "UPDATE trials SET play_id = ?, play_ms = ?, plays = plays + 1 "
         "WHERE participant = ? AND position = ? RETURNING state, condition",
         (play_id, now, p.id, position),
     )
-    answer = {"position": position, "state": state, "condition": condition, "play_id": play_id}
+    answer = {
+        "position": position,
+        "state": state,
+        "condition": condition,
+        "presets": name,
+        "play_id": play_id,
+    }
     return _answer(tx, claim, p.id, "play", now, answer)
 
 
@@ -340,24 +408,25 @@ def record_rating(
     play_id: str,
     rating: int,
     response_time_ms: int,
-    min_watch_ms: dict[tuple[str, str], int],
+    min_watch_ms: dict[tuple[str, str, str], int],
 ) -> dict[str, Any]:
     """Store one rating of the participant's trial ``position`` (which shows ``state``; its
     condition is the trial's, never named by the participant), given after its play
     ``play_id`` had time to finish: at least ``min_watch_ms`` between the play's grant and
-    ``arrived``, when the rating reached the server."""
+    ``arrived``, when the rating reached the server (``min_watch_ms``: per (set, state,
+    condition))."""
     p = _participant(tx, code_hash, lock=True)
     _claim(tx, claim)
     now = clock()
     row = tx.one(
-        "SELECT t.state, t.condition, t.play_id, t.play_ms, r.rating FROM trials t LEFT JOIN ratings r "
-        "ON r.participant = t.participant AND r.position = t.position "
+        "SELECT t.state, t.condition, t.play_id, t.play_ms, r.rating, t.presets FROM trials t "
+        "LEFT JOIN ratings r ON r.participant = t.participant AND r.position = t.position "
         "WHERE t.participant = ? AND t.position = ?",
         (p.id, position),
     )
     if row is None:  # positions are checked before; kept for a database that lacks trials
         raise Refusal(404, "unknown_trial", f"this session has no trial {position}")
-    t_state, condition, t_play, t_play_ms, done = row
+    t_state, condition, t_play, t_play_ms, done, name = row
     if t_state != state:
         raise Refusal(409, "wrong_trial", f"trial {position} of this session shows {t_state}, not {state}")
     if done is not None:
@@ -374,7 +443,9 @@ def record_rating(
             "stale_play",
             f"play {play_id} is not the latest play of trial {position} (it was played again since)",
         )
-    needed = min_watch_ms[state, condition]
+    needed = min_watch_ms.get((name, state, condition))
+    if needed is None:  # the play was granted by a server that had its videos
+        raise Refusal(409, "not_served", "the videos of this session are not on this server now")
     watched = arrived - t_play_ms
     if watched < needed:
         raise Refusal(
@@ -385,12 +456,13 @@ def record_rating(
         )
     inserted = tx.execute(
         "INSERT INTO ratings (participant, state, condition, position, rating, response_time_ms, rated_ms, "
-        "request_id, play_to_rating_ms) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT DO NOTHING",
-        (p.id, state, condition, position, rating, response_time_ms, now, claim.key, watched),
+        "request_id, play_to_rating_ms, presets) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?) "
+        "ON CONFLICT DO NOTHING",
+        (p.id, state, condition, position, rating, response_time_ms, now, claim.key, watched, name),
     )
     if inserted != 1:
         raise Refusal(409, "already_rated", f"trial {position} ({state}) is already rated")
-    nxt, rated = _standing(tx, p.id)
+    nxt, rated, total = _standing(tx, p.id)
     return _answer(
         tx,
         claim,
@@ -403,20 +475,21 @@ def record_rating(
             "rating": rating,
             "rated_at": iso(now),
             "rated": rated,
-            "total": N_TRIALS,
+            "total": total,
             "next_position": nxt,
         },
     )
 
 
 def complete(tx: Tx, clock: Clock, claim: Claim, code_hash: str) -> dict[str, Any]:
-    """Close the session once all 28 videos are rated; the completion code (the same each time)."""
+    """Close the session once all its videos (28 per set) are rated; the completion code (the
+    same each time)."""
     p = _participant(tx, code_hash, lock=True)
     _claim(tx, claim)
     now = clock()
-    rated = tx.one("SELECT COUNT(*) FROM ratings WHERE participant = ?", (p.id,))[0]
-    if rated < N_TRIALS:
-        raise Refusal(409, "incomplete", f"{N_TRIALS - rated} of the {N_TRIALS} videos are not rated yet")
+    _, rated, total = _standing(tx, p.id)
+    if rated < total:
+        raise Refusal(409, "incomplete", f"{total - rated} of the {total} videos are not rated yet")
     code = p.completion_code
     if code is None:
         code = codes.new_completion_code()
@@ -450,7 +523,10 @@ def forget_platform_ids(
     )
 
 
-def progress(tx: Tx) -> dict[str, Any]:
+def progress(tx: Tx, sets: tuple[str, ...] = (DEFAULT_PRESETS,), expected: int = 28) -> dict[str, Any]:
+    """The admin view's counts: participants, ratings, and per preset set (``sets``: those the
+    survey serves; a set found in the data is shown too) the sessions that rate it and the
+    ratings per state and condition. ``expected``: a participant's ratings in this design."""
     started, completed, saved, resumed, repeated = tx.one(
         "SELECT COUNT(*), COUNT(completed_ms), "
         "COALESCE(SUM(CASE WHEN saves > 0 THEN 1 ELSE 0 END), 0), "
@@ -465,18 +541,47 @@ def progress(tx: Tx) -> dict[str, Any]:
     )
     total, last = tx.one("SELECT COUNT(*), MAX(rated_ms) FROM ratings")
     cells = {
-        (s, c): (n, mean)
-        for s, c, n, mean in tx.all(
-            "SELECT state, condition, COUNT(*), AVG(rating) FROM ratings GROUP BY state, condition"
+        (name, s, c): (n, mean)
+        for name, s, c, n, mean in tx.all(
+            "SELECT presets, state, condition, COUNT(*), AVG(rating) FROM ratings "
+            "GROUP BY presets, state, condition"
         )
     }
-    states = []
-    for state in STATES:
-        entry: dict[str, Any] = {"state": state}
-        for condition in CONDITIONS:
-            n, mean = cells.get((state, condition), (0, None))
-            entry[condition] = {"n": n, "mean": None if mean is None else round(float(mean), 3)}
-        states.append(entry)
+    # the sessions that rate each set (a within session rates every set of its trials)
+    sessions = {
+        name: (n, done)
+        for name, n, done in tx.all(
+            "SELECT t.presets, COUNT(*), COUNT(p.completed_ms) FROM participants p JOIN "
+            "(SELECT DISTINCT participant, presets FROM trials) t ON t.participant = p.id GROUP BY t.presets"
+        )
+    }
+    designs = [
+        {"design": design, "presets": name, "started": n, "completed": done}
+        for design, name, n, done in tx.all(
+            "SELECT design, presets, COUNT(*), COUNT(completed_ms) FROM participants "
+            "GROUP BY design, presets ORDER BY design, presets"
+        )
+    ]
+    names = list(dict.fromkeys([*sets, *sorted({c[0] for c in cells} | set(sessions))]))
+    per_set = []
+    for name in names:
+        states = []
+        for state in STATES:
+            entry: dict[str, Any] = {"state": state}
+            for condition in CONDITIONS:
+                n, mean = cells.get((name, state, condition), (0, None))
+                entry[condition] = {"n": n, "mean": None if mean is None else round(float(mean), 3)}
+            states.append(entry)
+        started_n, completed_n = sessions.get(name, (0, 0))
+        per_set.append(
+            {
+                "presets": name,
+                "served": name in sets,
+                "sessions": {"started": started_n, "completed": completed_n},
+                "ratings": sum(e[c]["n"] for e in states for c in CONDITIONS),
+                "states": states,
+            }
+        )
     median = None
     if durations:
         mid = len(durations) // 2
@@ -490,9 +595,10 @@ def progress(tx: Tx) -> dict[str, Any]:
             "resumed": resumed,
             "repeated_platform_ids": round(float(repeated)),
         },
-        "ratings": {"total": total, "expected_per_participant": N_TRIALS, "last_rated_at": iso(last)},
+        "ratings": {"total": total, "expected_per_participant": expected, "last_rated_at": iso(last)},
         "median_duration_s": None if median is None else round(median / 1000, 1),
-        "states": states,
+        "designs": designs,
+        "sets": per_set,
     }
 
 
@@ -500,10 +606,11 @@ def rating_rows(tx: Tx) -> list[dict[str, Any]]:
     """Every rating in long format (``RATING_COLUMNS``), by participant then position."""
     rows = tx.all(
         "SELECT r.participant, r.state, r.condition, r.position, r.rating, r.response_time_ms, "
-        "r.rated_ms, r.play_to_rating_ms FROM ratings r JOIN participants p ON p.id = r.participant "
+        "r.rated_ms, r.play_to_rating_ms, r.presets FROM ratings r "
+        "JOIN participants p ON p.id = r.participant "
         "ORDER BY p.started_ms, r.participant, r.position"
     )
-    return [dict(zip(RATING_COLUMNS, (*row[:6], iso(row[6]), row[7]), strict=True)) for row in rows]
+    return [dict(zip(RATING_COLUMNS, (*row[:6], iso(row[6]), *row[7:]), strict=True)) for row in rows]
 
 
 def participant_rows(tx: Tx) -> list[dict[str, Any]]:
@@ -512,7 +619,7 @@ def participant_rows(tx: Tx) -> list[dict[str, Any]]:
         "SELECT p.id, p.started_ms, p.completed_ms, p.age, p.gender, p.education, p.region, "
         "(SELECT COUNT(*) FROM ratings r WHERE r.participant = p.id), p.saves, p.resumes, "
         "p.platform, p.platform_pid, p.platform_study, p.platform_session, p.platform_sessions, "
-        "p.completion_code "
+        "p.completion_code, p.design, p.presets "
         "FROM participants p ORDER BY p.started_ms, p.id"
     )
     out = []
@@ -533,6 +640,8 @@ def participant_rows(tx: Tx) -> list[dict[str, Any]]:
         psession,
         psessions,
         ccode,
+        design,
+        assigned,
     ) in rows:
         duration = None if completed is None else round((completed - started) / 1000, 1)
         out.append(
@@ -557,6 +666,8 @@ def participant_rows(tx: Tx) -> list[dict[str, Any]]:
                         psession,
                         psessions,
                         ccode,
+                        design,
+                        assigned,
                     ),
                     strict=True,
                 )

@@ -41,6 +41,7 @@ def settings(config: Config, limits: Limits, fd: int) -> dict:
     """What a worker is started with (JSON)."""
     fields = asdict(config)
     fields["stimuli_dir"] = str(config.stimuli_dir)
+    fields["stimuli_dirs"] = [str(f) for f in config.stimuli_dirs]
     fields["dist_dir"] = str(config.dist_dir)
     fields["allowed_hosts"] = list(config.allowed_hosts)
     return {"config": fields, "limits": asdict(limits), "fd": fd}
@@ -191,6 +192,7 @@ def run_worker() -> int:
     spec = json.loads(sys.stdin.read())
     fields = dict(spec["config"])
     fields["stimuli_dir"] = Path(fields["stimuli_dir"])
+    fields["stimuli_dirs"] = tuple(Path(f) for f in fields.get("stimuli_dirs", ()))
     fields["dist_dir"] = Path(fields["dist_dir"])
     fields["allowed_hosts"] = tuple(fields["allowed_hosts"])
     config = Config(**fields)
