@@ -88,6 +88,8 @@ export {
   STATES,
   affect,
   affects,
+  applyPresets,
+  checkPresets,
   gestures,
   library,
   loadLibrary,

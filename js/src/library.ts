@@ -1,7 +1,12 @@
 /**
- * The study's presets: spec/affects.json (patterns, gestures) and spec/study.json (stimuli).
+ * The study's presets: spec/affects.json (patterns, gestures) and spec/study.json (stimuli),
+ * and the preset sets built on them.
  *
- * Both files are the single source of truth shared with the Python runtime. The core never
+ * The two files are the `paper2010` set, the default. Another set is an overlay,
+ * `spec/presets/<name>.json` (spec/MODEL.md §11): per state, what it changes (the pattern, the
+ * event, the stimulus) with its reason and sources, plus gestures it replaces or adds;
+ * {@link applyPresets} applies one to the two documents, and `loadLibrary(affects, study, set)`
+ * loads the result. All files are the single source of truth shared with the Python runtime. The core never
  * reads files: {@link loadLibrary} validates the parsed JSON objects (a browser imports them,
  * e.g. `import affects from "respira/spec/affects.json"`), and {@link useLibrary} makes a
  * library the one that {@link affect}, {@link state}, {@link gestures}, {@link neutral},
@@ -64,7 +69,10 @@ export interface Face {
 
 /**
  * One state of the study: its expressive pattern, the pattern its eliciting event switches to
- * (immediately, at `eventTime`), and its stimulus definition.
+ * (immediately, at `eventTime`), and its stimulus definition. `still`: names of the pattern's or
+ * event's layers during which the staging pauses idle motion (none in paper2010). `presets`: the
+ * preset set it belongs to; `change`: why that set changes the state from paper2010 (`null`
+ * where it does not).
  */
 export class Affect {
   constructor(
@@ -82,9 +90,112 @@ export class Affect {
     readonly eventTime: number | null,
     /** The facial display. */
     readonly face: Face,
+    /** Layers (by name) during which the staging pauses idle motion. */
+    readonly still: readonly string[] = Object.freeze([]),
+    /** The preset set this state belongs to. */
+    readonly presets: string = DEFAULT_PRESETS,
+    /** Why the set changes the state from paper2010, or `null`. */
+    readonly change: string | null = null,
   ) {
     Object.freeze(this);
   }
+}
+
+const SET_KEYS = new Set(["$schema", "version", "name", "base", "description", "gestures", "changes"]);
+const CHANGE_KEYS = new Set(["reason", "sources", "pattern", "event", "stimulus", "shows"]);
+const STIMULUS_KEYS = new Set(["duration", "event_time", "face", "still"]);
+
+/** `name` if it is one of {@link PRESET_SETS}, else an {@link UnknownNameError}. */
+export function checkPresets(name: unknown): PresetSet {
+  if (typeof name !== "string" || !(PRESET_SETS as readonly string[]).includes(name)) {
+    throw new UnknownNameError(`presets: ${show(name)} is not one of ` + PRESET_SETS.join(", "));
+  }
+  return name as PresetSet;
+}
+
+function clone<T>(value: T): T {
+  return JSON.parse(JSON.stringify(value)) as T;
+}
+
+/**
+ * The documents of a preset set: copies of `affectsDoc` and `studyDoc` with the overlay `setDoc`
+ * applied (its gestures replace or add to the base's; per state, its `pattern` and `event`
+ * replace the state's, its `stimulus` fields replace the stimulus's). The overlay's shape is
+ * checked first; every problem is listed in one {@link PatternError} (paths like
+ * `changes.joy.stimulus.duration`).
+ */
+export function applyPresets(
+  affectsDoc: unknown,
+  studyDoc: unknown,
+  setDoc: unknown,
+): [RawObject, RawObject] {
+  if (!isObject(setDoc)) throw new PatternError([`presets: expected an object, got ${show(setDoc)}`]);
+  const problems: string[] = [];
+  for (const key of Object.keys(setDoc))
+    if (!SET_KEYS.has(key)) problems.push(`presets.${key}: not a field of a preset set`);
+  const name = get(setDoc, "name");
+  if (typeof name !== "string" || name === "") problems.push(`presets.name: ${show(name)} is not a name`);
+  const base = get(setDoc, "base");
+  if (base !== DEFAULT_PRESETS) problems.push(`presets.base: ${show(base)} is not ${DEFAULT_PRESETS}`);
+  let extra = get(setDoc, "gestures", {});
+  if (!isObject(extra)) {
+    problems.push(`presets.gestures: expected an object, got ${show(extra)}`);
+    extra = {};
+  }
+  let changes = get(setDoc, "changes");
+  if (!isObject(changes)) {
+    problems.push(`presets.changes: expected an object, got ${show(changes)}`);
+    changes = {};
+  }
+  const affectsOut = clone(affectsDoc) as RawObject;
+  const studyOut = clone(studyDoc) as RawObject;
+  Object.assign(field(affectsOut, "gestures", "affects") as RawObject, clone(extra));
+  const states = field(affectsOut, "states", "affects") as RawObject;
+  const stimuli = field(studyOut, "states", "study") as RawObject;
+  for (const [state, change] of Object.entries(changes as RawObject)) {
+    const path = `changes.${state}`;
+    if (!(STATES as readonly string[]).includes(state)) {
+      problems.push(`${path}: ${show(state)} is not one of ` + STATES.join(", "));
+      continue;
+    }
+    if (!isObject(change)) {
+      problems.push(`${path}: expected an object, got ${show(change)}`);
+      continue;
+    }
+    for (const key of Object.keys(change))
+      if (!CHANGE_KEYS.has(key)) problems.push(`${path}.${key}: not a field of a change`);
+    const reason = get(change, "reason");
+    if (typeof reason !== "string" || reason.trim() === "")
+      problems.push(`${path}.reason: a change needs its reason (text)`);
+    const sources = get(change, "sources");
+    if (!Array.isArray(sources) || sources.length === 0 || !sources.every((x) => typeof x === "string"))
+      problems.push(`${path}.sources: a change needs its sources (a list of source ids)`);
+    const raw = field(states, state, "states") as RawObject;
+    for (const key of ["pattern", "event"]) if (has(change, key)) raw[key] = clone(change[key]);
+    const stimulus = get(change, "stimulus", {});
+    if (!isObject(stimulus)) {
+      problems.push(`${path}.stimulus: expected an object, got ${show(stimulus)}`);
+      continue;
+    }
+    const stim = field(stimuli, state, "study.states") as RawObject;
+    for (const [key, value] of Object.entries(stimulus)) {
+      if (!STIMULUS_KEYS.has(key)) problems.push(`${path}.stimulus.${key}: not a field of a stimulus`);
+      else stim[key] = clone(value);
+    }
+  }
+  if (problems.length) throw new PatternError(problems);
+  return [affectsOut, studyOut];
+}
+
+function checkStill(name: string, still: unknown, pattern: Pattern, event: Pattern | null): string[] {
+  const path = `study.states.${name}.still`;
+  if (!Array.isArray(still) || !still.every((x) => typeof x === "string"))
+    return [`${path}: expected a list of layer names, got ${show(still)}`];
+  const layers = new Set<string>();
+  for (const p of [pattern, event]) if (p !== null) for (const layer of p.layers) layers.add(layer.name);
+  return (still as string[])
+    .filter((x) => !layers.has(x))
+    .map((x) => `${path}: ${show(x)} names no layer of the pattern or event`);
 }
 
 function field(obj: unknown, key: string, path: string): unknown {
@@ -99,12 +210,20 @@ export class Library {
   private readonly _gestures: Gestures;
   private readonly _neutral: Pattern;
   private readonly _affects: ReadonlyMap<string, Affect>;
+  /** The preset set's name (`paper2010` for the base files). */
+  readonly presets: string;
 
   /** Use {@link loadLibrary}. */
-  constructor(gestures: Gestures, neutral: Pattern, affects: ReadonlyMap<string, Affect>) {
+  constructor(
+    gestures: Gestures,
+    neutral: Pattern,
+    affects: ReadonlyMap<string, Affect>,
+    presets: string = DEFAULT_PRESETS,
+  ) {
     this._gestures = gestures;
     this._neutral = neutral;
     this._affects = affects;
+    this.presets = presets;
   }
 
   /** The named gestures (non-respiratory movements): sigh, yawn, laugh, startle. A copy. */
@@ -147,10 +266,18 @@ export class Library {
 }
 
 /**
- * Validate and compile the presets from the parsed `affects.json` and `study.json`; throws
- * {@link PatternError} listing every problem (paths like `states.pain.pattern.layers[0]…`).
+ * Validate and compile the presets from the parsed `affects.json` and `study.json` — and, for a
+ * preset set other than paper2010, its parsed overlay `spec/presets/<name>.json` (`setDoc`);
+ * throws {@link PatternError} listing every problem (paths like `states.pain.pattern.layers[0]…`).
  */
-export function loadLibrary(affectsDoc: unknown, studyDoc: unknown): Library {
+export function loadLibrary(affectsDoc: unknown, studyDoc: unknown, setDoc?: unknown): Library {
+  let presets: string = DEFAULT_PRESETS;
+  let changes: RawObject = {};
+  if (setDoc !== undefined && setDoc !== null) {
+    [affectsDoc, studyDoc] = applyPresets(affectsDoc, studyDoc, setDoc);
+    presets = (setDoc as RawObject)["name"] as string;
+    changes = (setDoc as RawObject)["changes"] as RawObject;
+  }
   const problems: string[] = [];
   const gestures = new Map<string, readonly Layer[]>();
   const broken = new Set<string>(); // gestures with problems: patterns using them are not built
@@ -207,6 +334,9 @@ export function loadLibrary(affectsDoc: unknown, studyDoc: unknown): Library {
       problems.push(`study.states.${name}: an event needs an event_time, and only then`);
     }
     const face = field(stim, "face", `study.states.${name}`) as RawObject;
+    const still = get(stim, "still", []);
+    problems.push(...checkStill(name, still, pattern, event));
+    const change = get(changes, name);
     affects.set(
       name,
       new Affect(
@@ -221,11 +351,14 @@ export function loadLibrary(affectsDoc: unknown, studyDoc: unknown): Library {
           weight: face["weight"] as number,
           timing: face["timing"] as string,
         }),
+        Object.freeze(Array.isArray(still) ? [...(still as string[])] : []),
+        presets,
+        isObject(change) ? (change["reason"] as string) : null,
       ),
     );
   }
   if (problems.length) throw new PatternError(problems);
-  return new Library(gestures, neutral, affects);
+  return new Library(gestures, neutral, affects, presets);
 }
 
 let current: Library | null = null;

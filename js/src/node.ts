@@ -13,7 +13,8 @@ import { existsSync, readFileSync } from "node:fs";
 import { join } from "node:path";
 import { fileURLToPath } from "node:url";
 
-import { loadLibrary, useLibrary, type Library } from "./library.js";
+import { PatternError, show } from "./errors.js";
+import { DEFAULT_PRESETS, checkPresets, loadLibrary, useLibrary, type Library } from "./library.js";
 
 export * from "./index.js";
 
@@ -32,10 +33,20 @@ export function specDir(): string {
   throw new Error("respira: spec/affects.json not found beside the package");
 }
 
-/** Read and validate the presets of a spec folder (default {@link specDir}). */
-export function readLibrary(dir: string = specDir()): Library {
+/**
+ * Read and validate a preset set (default paper2010) from a spec folder (default
+ * {@link specDir}): `affects.json`, `study.json` and, for another set, `presets/<name>.json`.
+ */
+export function readLibrary(dir: string = specDir(), presets: string = DEFAULT_PRESETS): Library {
+  checkPresets(presets);
   const read = (name: string): unknown => JSON.parse(readFileSync(join(dir, name), "utf8"));
-  return loadLibrary(read("affects.json"), read("study.json"));
+  const overlay = presets === DEFAULT_PRESETS ? undefined : read(join("presets", `${presets}.json`));
+  if (overlay !== undefined && (overlay as { name?: unknown }).name !== presets) {
+    throw new PatternError([
+      `presets.name: ${show((overlay as { name?: unknown }).name)} is not ${presets}, the file's name`,
+    ]);
+  }
+  return loadLibrary(read("affects.json"), read("study.json"), overlay);
 }
 
 useLibrary(() => readLibrary());

@@ -1,6 +1,7 @@
-"""spec/evidence.json against the presets: each preset measured from the engine's output (its
-stimulus timeline, respira.Breather run over the video's length) and checked against every row
-of its state, relative to neutral breathing (the control condition of the same length).
+"""spec/evidence.json against the presets of every preset set: each preset measured from the
+engine's output (its stimulus timeline, respira.Breather run over the video's length) and checked
+against every row of its state, relative to neutral breathing (the control condition of the same
+length). A set other than paper2010 also names, per change, what it ``shows``: checked the same way.
 
 A row whose preset ``agrees`` must show the row's direction (and bound or magnitude); one that
 ``contradicts`` must not — the contradiction is asserted, not hidden; ``not-modelled`` means the
@@ -16,7 +17,7 @@ from functools import cache
 import pytest
 from jsonschema import Draft202012Validator
 
-from respira.library import STATES, spec_dir
+from respira.library import PRESET_SETS, STATES, read_presets, spec_dir, state
 from respira.timeline import timeline
 from respira.timeline.measures import MEASURES, direction, measure
 
@@ -27,15 +28,19 @@ ROWS = DOC["rows"]
 FPS = 120
 
 
+SETS = [p for p in PRESET_SETS if p != "paper2010"]
+
+
 @cache
-def measured(state: str, condition: str) -> dict[str, float]:
-    return measure(timeline(state, condition, fps=FPS))
+def measured(name: str, condition: str, presets: str = "paper2010") -> dict[str, float]:
+    return measure(timeline(name, condition, fps=FPS, presets=presets))
 
 
-def agreement(row: dict, preset: str = "paper2010") -> tuple[bool, str]:
-    """Whether the preset shows what the row says, and what was measured."""
+def agreement(row: dict, presets: str = "paper2010") -> tuple[bool, str]:
+    """Whether the set's preset shows what the row says, and what was measured."""
     m = row["measure"]
-    value, neutral = measured(row["state"], "expressive")[m], measured(row["state"], "control")[m]
+    value = measured(row["state"], "expressive", presets)[m]
+    neutral = measured(row["state"], "control", presets)[m]
     got = direction(value, neutral)
     ok = got == row["direction"]
     what = f"{m} {value:.4g} against neutral {neutral:.4g}: {got}"
@@ -80,23 +85,81 @@ def test_recalled_and_chosen_content_says_so():
             assert "ours" in (r.get("bound", {}).get("choice", "") + r["note"]), r["id"]
 
 
+@pytest.mark.parametrize("presets", PRESET_SETS)
 @pytest.mark.parametrize("row", ROWS, ids=lambda r: r["id"])
-def test_the_paper_preset_against_the_row(row):
-    expect = row["presets"]["paper2010"]["expect"]
-    ok, what = agreement(row)
+def test_each_preset_set_against_the_row(row, presets):
+    expect = row["presets"][presets]["expect"]
+    ok, what = agreement(row, presets)
     if expect == "agrees":
-        assert ok, f"{row['id']}: expected to agree, measured {what}"
+        assert ok, f"{row['id']} ({presets}): expected to agree, measured {what}"
     elif expect == "contradicts":
-        assert not ok, f"{row['id']}: documented as a contradiction, but the preset agrees: {what}"
+        assert not ok, (
+            f"{row['id']} ({presets}): documented as a contradiction, but the preset agrees: {what}"
+        )
     else:
         m = row["measure"]
-        value, neutral = measured(row["state"], "expressive")[m], measured(row["state"], "control")[m]
-        assert direction(value, neutral) == "none", f"{row['id']}: not modelled, but measured {what}"
+        value = measured(row["state"], "expressive", presets)[m]
+        neutral = measured(row["state"], "control", presets)[m]
+        assert direction(value, neutral) == "none", (
+            f"{row['id']} ({presets}): not modelled, but measured {what}"
+        )
+
+
+def test_every_row_speaks_of_every_set():
+    assert all(set(r["presets"]) == set(PRESET_SETS) for r in ROWS)
 
 
 def test_the_documented_contradictions():
-    contradictions = sorted(r["id"] for r in ROWS if r["presets"]["paper2010"]["expect"] == "contradicts")
-    assert contradictions == ["focus/rate/boiten1998", "joy/depth/boiten1998"]
+    def contradictions(presets: str) -> list[str]:
+        return sorted(r["id"] for r in ROWS if r["presets"][presets]["expect"] == "contradicts")
+
+    assert contradictions("paper2010") == ["focus/rate/boiten1998", "joy/depth/boiten1998"]
+    # the second set answers the overdone focus; joy's depth stays a contradiction (see its reason)
+    assert contradictions("respira2026") == ["joy/depth/boiten1998"]
+
+
+@pytest.mark.parametrize("presets", SETS)
+def test_a_set_names_real_sources_and_measures(presets):
+    _, _, overlay = read_presets(presets)
+    for name, change in overlay["changes"].items():
+        assert set(change["sources"]) <= set(DOC["sources"]), name
+        assert {s["measure"] for s in change["shows"]} <= set(MEASURES), name
+
+
+def shows(presets: str) -> list[tuple[str, dict]]:
+    _, _, overlay = read_presets(presets)
+    return [(name, s) for name, change in overlay["changes"].items() for s in change["shows"]]
+
+
+@pytest.mark.parametrize(
+    ("presets", "name", "claim"),
+    [(p, n, c) for p in SETS for n, c in shows(p)],
+    ids=lambda x: x if isinstance(x, str) else f"{x['measure']}-{x['direction']}",
+)
+def test_what_each_change_shows(presets, name, claim):
+    m = claim["measure"]
+    value = measured(name, "expressive", presets)[m]
+    neutral = measured(name, "control", presets)[m]
+    assert direction(value, neutral) == claim["direction"], (
+        f"{name} ({presets}): {m} {value:.4g} vs {neutral:.4g}"
+    )
+
+
+@pytest.mark.parametrize("presets", SETS)
+def test_a_change_changes_something_and_the_rest_is_the_papers(presets):
+    _, _, overlay = read_presets(presets)
+    for name in STATES:
+        ours, paper = state(name, presets), state(name)
+        same = (ours.pattern, ours.event, ours.duration, ours.event_time, ours.face, ours.still) == (
+            paper.pattern,
+            paper.event,
+            paper.duration,
+            paper.event_time,
+            paper.face,
+            paper.still,
+        )
+        assert same == (name not in overlay["changes"]), name
+        assert (ours.change is None) == (name not in overlay["changes"]), name
 
 
 def test_the_measures_see_what_the_presets_are():

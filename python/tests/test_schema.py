@@ -76,6 +76,7 @@ SCHEMA_NAMES = [
     "affects.schema.json",
     "study.schema.json",
     "faces.schema.json",
+    "presets.schema.json",
     "evidence.schema.json",
 ]
 
@@ -224,11 +225,11 @@ def test_an_extra_preset_is_accepted_by_both():
     assert face.validate_presets(doc)["smirk"] == {"mouthLeft": 0.4, "mouthSmileLeft": 0.3}
 
 
-@pytest.mark.parametrize("doc", ["affects.json", "study.json", "faces.json"])
+@pytest.mark.parametrize("doc", ["affects.json", "study.json", "faces.json", "presets/respira2026.json"])
 def test_documents_name_their_schema(doc):
-    target = SPEC / read(SPEC / doc)["$schema"]
-    assert target.is_file()
-    assert target.parent == SCHEMAS
+    target = (SPEC / doc).parent / read(SPEC / doc)["$schema"]
+    assert target.resolve().is_file()
+    assert target.resolve().parent == SCHEMAS.resolve()
 
 
 def preset_patterns() -> list[tuple[str, dict]]:

@@ -1369,6 +1369,60 @@ def _preset_events():
     return cases
 
 
+def _inline(pat: dict, gesture_docs: dict) -> dict:
+    """``pat`` with each ``{"gesture": name}`` layer replaced by that gesture's layers (so the
+    runners, which resolve gestures from paper2010, play the set's own gestures)."""
+    out = dict(pat)
+    layers = []
+    for raw in pat["layers"]:
+        if isinstance(raw, dict) and "gesture" in raw:
+            layers.extend(json.loads(json.dumps(gesture_docs[raw["gesture"]]["layers"])))
+        else:
+            layers.append(raw)
+    out["layers"] = layers
+    return out
+
+
+@vectors(
+    "presets/respira2026.json",
+    "The respira2026 preset set (spec/presets/respira2026.json): every state whose breathing it "
+    "changes, played for the set's video length (gestures inlined; events at the event time).",
+)
+def _respira2026():
+    from respira.library import read_presets
+
+    base, _, _ = read_presets("paper2010")
+    doc, study, overlay = read_presets("respira2026")
+    cases = []
+    for name, state in doc["states"].items():
+        replaced = {
+            layer.get("gesture")
+            for key in ("pattern", "event")
+            for layer in state.get(key, {}).get("layers", [])
+        } & set(overlay.get("gestures", {}))
+        if name not in overlay["changes"] or not (
+            {"pattern", "event"} & set(overlay["changes"][name]) or replaced
+        ):
+            continue
+        stim = study["states"][name]
+        duration = float(stim["duration"])
+        pat = _inline(state["pattern"], doc["gestures"])
+        if "event" in state:
+            at = float(stim["event_time"])
+            tl = Timeline().play(at, 1 / 32, 0.5)
+            tl = tl.do(
+                "set_pattern", pattern=_inline(state["event"], doc["gestures"]), transition="immediate"
+            )
+            tl = tl.at(at + 0.25).play(duration + 0.25, 1 / 32, 0.5)
+            what = f"event at {at:g} s, played for {duration:g} s"
+        else:
+            tl = Timeline().at(0.25).play(duration + 0.25, 1 / 32, 0.5)
+            what = f"played for {duration:g} s"
+        cases.append(case(f"respira2026 {name}: {what}", pat, tl))
+    assert base["states"] != doc["states"]
+    return cases
+
+
 # ----- speech (issue 14; spec/MODEL.md §12) ----------------------------------------------
 
 

@@ -1,14 +1,19 @@
-"""The study's presets: spec/affects.json (patterns, gestures) and spec/study.json (stimuli).
+"""The study's presets: spec/affects.json (patterns, gestures) and spec/study.json (stimuli),
+and the preset sets built on them.
 
-Both files are the single source of truth shared with the TypeScript runtime; they are loaded
-and validated once, on first use.
+The two files are the ``paper2010`` set, the default. Another set is an overlay,
+``spec/presets/<name>.json`` (spec/MODEL.md §11): per state, what it changes (the pattern, the
+event, the stimulus) with its reason and sources, plus gestures it replaces or adds;
+:func:`apply_presets` applies one to the two documents. All files are the single source of truth
+shared with the TypeScript runtime; each set is loaded and validated once, on first use.
 """
 
 from __future__ import annotations
 
+import copy
 import json
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 from .errors import PatternError, UnknownNameError, show
@@ -68,7 +73,10 @@ class Face:
 @dataclass(frozen=True)
 class Affect:
     """One state of the study: its expressive pattern, the pattern its eliciting event switches
-    to (immediately, at ``event_time``), and its stimulus definition."""
+    to (immediately, at ``event_time``), and its stimulus definition. ``still``: names of the
+    pattern's or event's layers during which the staging pauses idle motion (none in paper2010).
+    ``presets``: the preset set it belongs to; ``change``: why that set changes the state from
+    paper2010 (``None`` where it does not)."""
 
     name: str
     paper: str
@@ -77,13 +85,110 @@ class Affect:
     duration: float
     event_time: float | None
     face: Face
+    still: tuple[str, ...] = ()
+    presets: str = DEFAULT_PRESETS
+    change: str | None = None
 
 
-@lru_cache(maxsize=1)
-def _library() -> tuple[dict[str, tuple[Layer, ...]], Pattern, dict[str, Affect]]:
-    root = spec_dir()
+SET_KEYS = {"$schema", "version", "name", "base", "description", "gestures", "changes"}
+CHANGE_KEYS = {"reason", "sources", "pattern", "event", "stimulus", "shows"}
+STIMULUS_KEYS = {"duration", "event_time", "face", "still"}
+
+
+def check_presets(name: object) -> str:
+    """``name`` if it is one of :data:`PRESET_SETS`, else an :class:`UnknownNameError`."""
+    if not isinstance(name, str) or name not in PRESET_SETS:
+        raise UnknownNameError(f"presets: {show(name)} is not one of " + ", ".join(PRESET_SETS))
+    return name
+
+
+def apply_presets(affects_doc: dict, study_doc: dict, set_doc: object) -> tuple[dict, dict]:
+    """The documents of a preset set: copies of ``affects_doc`` and ``study_doc`` with the
+    overlay ``set_doc`` applied (its gestures replace or add to the base's; per state, its
+    ``pattern`` and ``event`` replace the state's, its ``stimulus`` fields replace the stimulus's).
+    The overlay's shape is checked first; every problem is listed in one :class:`PatternError`
+    (paths like ``changes.joy.stimulus.duration``)."""
+    problems: list[str] = []
+    if not isinstance(set_doc, dict):
+        raise PatternError([f"presets: expected an object, got {show(set_doc)}"])
+    problems += [f"presets.{key}: not a field of a preset set" for key in set_doc if key not in SET_KEYS]
+    if not isinstance(set_doc.get("name"), str) or not set_doc.get("name"):
+        problems.append(f"presets.name: {show(set_doc.get('name'))} is not a name")
+    if set_doc.get("base") != DEFAULT_PRESETS:
+        problems.append(f"presets.base: {show(set_doc.get('base'))} is not {DEFAULT_PRESETS}")
+    extra = set_doc.get("gestures", {})
+    if not isinstance(extra, dict):
+        problems.append(f"presets.gestures: expected an object, got {show(extra)}")
+        extra = {}
+    changes = set_doc.get("changes")
+    if not isinstance(changes, dict):
+        problems.append(f"presets.changes: expected an object, got {show(changes)}")
+        changes = {}
+    affects_out = copy.deepcopy(affects_doc)
+    study_out = copy.deepcopy(study_doc)
+    affects_out["gestures"].update(copy.deepcopy(extra))
+    for name, change in changes.items():
+        path = f"changes.{name}"
+        if name not in STATES:
+            problems.append(f"{path}: {show(name)} is not one of " + ", ".join(STATES))
+            continue
+        if not isinstance(change, dict):
+            problems.append(f"{path}: expected an object, got {show(change)}")
+            continue
+        problems += [f"{path}.{key}: not a field of a change" for key in change if key not in CHANGE_KEYS]
+        if not isinstance(change.get("reason"), str) or not change.get("reason", "").strip():
+            problems.append(f"{path}.reason: a change needs its reason (text)")
+        sources = change.get("sources")
+        if not isinstance(sources, list) or not sources or not all(isinstance(x, str) for x in sources):
+            problems.append(f"{path}.sources: a change needs its sources (a list of source ids)")
+        raw = affects_out["states"][name]
+        for key in ("pattern", "event"):
+            if key in change:
+                raw[key] = copy.deepcopy(change[key])
+        stimulus = change.get("stimulus", {})
+        if not isinstance(stimulus, dict):
+            problems.append(f"{path}.stimulus: expected an object, got {show(stimulus)}")
+            continue
+        for key, value in stimulus.items():
+            if key not in STIMULUS_KEYS:
+                problems.append(f"{path}.stimulus.{key}: not a field of a stimulus")
+            else:
+                study_out["states"][name][key] = copy.deepcopy(value)
+    if problems:
+        raise PatternError(problems)
+    return affects_out, study_out
+
+
+def _check_still(name: str, still: object, pattern: Pattern, event: Pattern | None) -> list[str]:
+    path = f"study.states.{name}.still"
+    if not isinstance(still, list) or not all(isinstance(x, str) for x in still):
+        return [f"{path}: expected a list of layer names, got {show(still)}"]
+    layers = {layer.name for p in (pattern, event) if p is not None for layer in p.layers}
+    return [f"{path}: {show(x)} names no layer of the pattern or event" for x in still if x not in layers]
+
+
+def read_presets(presets: str = DEFAULT_PRESETS, root: Path | None = None) -> tuple[dict, dict, dict | None]:
+    """(affects document, study document, the set's overlay or None) of a preset set, as read
+    from ``root`` (default :func:`spec_dir`), the overlay applied."""
+    check_presets(presets)
+    root = spec_dir() if root is None else root
     doc = json.loads((root / "affects.json").read_text(encoding="utf-8"))
     study = json.loads((root / "study.json").read_text(encoding="utf-8"))
+    if presets == DEFAULT_PRESETS:
+        return doc, study, None
+    overlay = json.loads((root / "presets" / f"{presets}.json").read_text(encoding="utf-8"))
+    if overlay.get("name") != presets:
+        raise PatternError([f"presets.name: {show(overlay.get('name'))} is not {presets}, the file's name"])
+    doc, study = apply_presets(doc, study, overlay)
+    return doc, study, overlay
+
+
+@cache
+def _library(
+    presets: str = DEFAULT_PRESETS,
+) -> tuple[dict[str, tuple[Layer, ...]], Pattern, dict[str, Affect]]:
+    doc, study, overlay = read_presets(presets)
+    changes = overlay["changes"] if overlay else {}
     problems: list[str] = []
     gestures: dict[str, tuple[Layer, ...]] = {}
     broken: set[str] = set()  # gestures with problems: patterns using them are not built
@@ -130,8 +235,19 @@ def _library() -> tuple[dict[str, tuple[Layer, ...]], Pattern, dict[str, Affect]
         if (event is None) != ("event_time" not in stim):
             problems.append(f"study.states.{name}: an event needs an event_time, and only then")
         face = Face(**stim["face"])
+        still = stim.get("still", [])
+        problems.extend(_check_still(name, still, pattern, event))
         affects[name] = Affect(
-            name, raw["paper"], pattern, event, float(stim["duration"]), stim.get("event_time"), face
+            name,
+            raw["paper"],
+            pattern,
+            event,
+            float(stim["duration"]),
+            stim.get("event_time"),
+            face,
+            tuple(still) if isinstance(still, list) else (),
+            presets,
+            changes[name]["reason"] if name in changes else None,
         )
     if problems:
         raise PatternError(problems)
@@ -139,9 +255,9 @@ def _library() -> tuple[dict[str, tuple[Layer, ...]], Pattern, dict[str, Affect]
     return gestures, neutral, affects
 
 
-def gestures() -> dict[str, tuple[Layer, ...]]:
-    """The named gestures (non-respiratory movements): sigh, yawn, laugh, startle."""
-    return dict(_library()[0])
+def gestures(presets: str = DEFAULT_PRESETS) -> dict[str, tuple[Layer, ...]]:
+    """The named gestures (non-respiratory movements) of a preset set: sigh, yawn, laugh, startle."""
+    return dict(_library(check_presets(presets))[0])
 
 
 def neutral() -> Pattern:
@@ -149,24 +265,25 @@ def neutral() -> Pattern:
     return _library()[1]
 
 
-def affects() -> dict[str, Affect]:
-    """The 14 states of the study, in the paper's order."""
-    return dict(_library()[2])
+def affects(presets: str = DEFAULT_PRESETS) -> dict[str, Affect]:
+    """The 14 states of the study in a preset set, in the paper's order."""
+    return dict(_library(check_presets(presets))[2])
 
 
-def state(name: str) -> Affect:
-    """One state of the study by name; unknown names list the valid ones."""
-    table = _library()[2]
+def state(name: str, presets: str = DEFAULT_PRESETS) -> Affect:
+    """One state of the study by name (in a preset set); unknown names list the valid ones."""
+    table = _library(check_presets(presets))[2]
     if not isinstance(name, str) or name not in table:
         raise UnknownNameError(f"state: {show(name)} is not one of " + ", ".join(table))
     return table[name]
 
 
-def affect(name: str) -> Pattern:
-    """The expressive pattern of a state (``"neutral"`` gives the control pattern)."""
+def affect(name: str, presets: str = DEFAULT_PRESETS) -> Pattern:
+    """The expressive pattern of a state in a preset set (``"neutral"`` gives the control
+    pattern, the same in every set)."""
+    table = _library(check_presets(presets))[2]
     if name == "neutral":
         return neutral()
-    table = _library()[2]
     if not isinstance(name, str) or name not in table:
         raise UnknownNameError(f"state: {show(name)} is not one of neutral, " + ", ".join(table))
     return table[name].pattern

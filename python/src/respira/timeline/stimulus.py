@@ -23,7 +23,7 @@ import numpy as np
 from ..breather import IMMEDIATE, TARGETS, Breather
 from ..errors import CommandError, show
 from ..events import LAYER_POPPED, LAYER_PUSHED, Event
-from ..library import CONDITIONS, Affect, affect, neutral, state
+from ..library import CONDITIONS, DEFAULT_PRESETS, Affect, affect, neutral, state
 from ..pattern import Pattern
 
 DEFAULT_SECONDS = 10.0  # a pattern that is not one of the study's stimuli (and neutral)
@@ -153,15 +153,18 @@ def _csv_number(x: float) -> str:
     return "0" if r == 0 else repr(r)
 
 
-def resolve(subject: str | Affect | Pattern) -> tuple[str, Pattern, Affect | None]:
-    """(name, pattern, the study's Affect or None) for a state name, an Affect or a Pattern."""
+def resolve(
+    subject: str | Affect | Pattern, presets: str = DEFAULT_PRESETS
+) -> tuple[str, Pattern, Affect | None]:
+    """(name, pattern, the study's Affect or None) for a state name (of the preset set
+    ``presets``), an Affect or a Pattern."""
     if isinstance(subject, Affect):
         return subject.name, subject.pattern, subject
     if isinstance(subject, Pattern):
         return subject.name, subject, None
     if isinstance(subject, str):
-        pattern = affect(subject)  # raises UnknownNameError listing neutral and the 14 states
-        return subject, pattern, None if subject == "neutral" else state(subject)
+        pattern = affect(subject, presets)  # UnknownNameError listing neutral and the 14 states
+        return subject, pattern, None if subject == "neutral" else state(subject, presets)
     raise CommandError(f"timeline: {show(subject)} is not a state name, an Affect or a Pattern")
 
 
@@ -173,17 +176,19 @@ def timeline(
     *,
     seed: int = 0,
     balance: float = 0.5,
+    presets: str = DEFAULT_PRESETS,
 ) -> Timeline:
     """Sample a state's stimulus (or any pattern) at t = i/fps, i = 0 … round(seconds·fps).
 
-    subject: a state name (``"neutral"`` or one of the 14), an :class:`Affect`, or a Pattern.
+    subject: a state name (``"neutral"`` or one of the 14; of the preset set ``presets``), an
+    :class:`Affect`, or a Pattern.
     condition: ``expressive`` (the state's pattern, and its event at ``event_time``) or
     ``control`` (the neutral pattern). seconds: default the study's video length, 10 s for
     neutral and other patterns. seed, balance: passed to the :class:`Breather`.
     """
     if condition not in CONDITIONS:
         raise CommandError(f"condition: {show(condition)} is not one of " + ", ".join(CONDITIONS))
-    name, pattern, stim = resolve(subject)
+    name, pattern, stim = resolve(subject, presets)
     duration = stim.duration if stim else None
     if seconds is None:
         seconds = duration if duration is not None else DEFAULT_SECONDS
