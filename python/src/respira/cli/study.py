@@ -7,11 +7,13 @@ like the paper's (the ``study`` extra); ``serve``, ``export`` and ``placeholders
                           [--wilcoxon-n pairs|nonzero|observations] [--lilliefors-p approx|table]
                           [--require-complete]
     respira study simulate --participants N [--seed S] [-o FILE.csv]
+                           [--presets SET[,SET]] [--design within|between]
     respira study simulate --parameters
 
 ``analyze`` prints Table 2 (Markdown) and, with ``-o``, writes table2.md, table2.csv,
-results.csv, report.md, report.html and plots/*.png into DIR. Bad data gets a message naming
-the file, line and value.
+results.csv, report.md, report.html and plots/*.png into DIR. A file of two preset sets gets
+Table 2 per set and Table 3, the second set against the first per state (comparison.csv with
+``-o``). Bad data gets a message naming the file, line and value.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..library import DEFAULT_PRESETS, PRESET_SETS
 from . import render, survey
 from .runner import CliError, Parser, command
 
@@ -57,6 +60,16 @@ def _seed(text: str) -> int:
     return value
 
 
+def _preset_list(text: str) -> tuple[str, ...]:
+    names = tuple(n.strip() for n in text.split(","))
+    for name in names:
+        if name not in PRESET_SETS:
+            raise argparse.ArgumentTypeError(f"unknown preset set {name!r} (one of {', '.join(PRESET_SETS)})")
+    if len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(f"{text!r} names a set twice")
+    return names
+
+
 def cmd_analyze(args: argparse.Namespace) -> int:
     from ..study import data, stats, table
 
@@ -72,16 +85,18 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         lilliefors_p=args.lilliefors_p,
         power=args.power,
     )
-    analysis = stats.analyze(study, settings)
+    analysis = stats.analyze_sets(study, settings)
+    several = analysis.single is None
     for inc in analysis.incomplete:
+        of_set = f" ({inc.presets})" if several else ""
         print(
             f"respira study: {args.data} line {inc.line}: participant {inc.participant!r} rated only the "
-            f"{inc.present} condition of {inc.state}; left out of that state's test",
+            f"{inc.present} condition of {inc.state}{of_set}; left out of that state's test",
             file=sys.stderr,
         )
-    for line in table.warnings_text(analysis):  # too few pairs, no variance, Shapiro–Wilk's large n
+    for line in table.sets_analysis_warnings(analysis):  # too few pairs, no variance, large n, …
         print(f"respira study: {line}", file=sys.stderr)
-    sys.stdout.write(table.markdown(analysis))
+    sys.stdout.write(table.sets_analysis_markdown(analysis))
     if out is not None:
         from ..study import report
 
@@ -100,16 +115,20 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         return 0
     if args.participants is None:
         raise CliError("simulate: --participants N is required")
-    rows = simulate.simulate(args.participants, args.seed)
+    presets = tuple(args.presets) if args.presets else (DEFAULT_PRESETS,)
+    if args.design is not None and len(presets) < 2:
+        raise CliError("simulate: --design needs two preset sets (--presets paper2010,respira2026)")
+    rows = simulate.simulate(args.participants, args.seed, presets, args.design or "within")
+    with_column = True if args.presets else None  # without --presets: the file as it always was
     if args.output:
         out = Path(args.output)
         if not out.parent.is_dir():
             raise CliError(f"-o: the folder {str(out.parent)!r} does not exist")
         with open(out, "w", encoding="utf-8", newline="") as f:
-            data.write(rows, f)
+            data.write(rows, f, with_column)
         print(out, file=sys.stderr)
     else:
-        data.write(rows, sys.stdout)
+        data.write(rows, sys.stdout, with_column)
     return 0
 
 
@@ -194,4 +213,18 @@ def register(top: argparse._SubParsersAction) -> None:
     s.add_argument("-o", "--output", metavar="FILE.csv", help="write here instead of stdout")
     s.add_argument(
         "--parameters", action="store_true", help="print the calibrated population parameters instead of data"
+    )
+    s.add_argument(
+        "--presets",
+        type=_preset_list,
+        metavar="SET[,SET]",
+        help=f"the preset sets rated, comma-separated ({', '.join(PRESET_SETS)}; default "
+        f"{DEFAULT_PRESETS} alone, without the presets column); the second set's effects are a "
+        "made-up model (docs/analysis.md)",
+    )
+    s.add_argument(
+        "--design",
+        choices=("within", "between"),
+        help="with two sets: every participant rates both (within, the default) or one each, "
+        "alternating (between)",
     )

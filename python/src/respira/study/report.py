@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 from scipy import stats
 
 from . import table
-from .stats import Analysis, StateResult
+from .stats import Analysis, SetsAnalysis, StateResult
 
 UP, DOWN, SAME = "#0072B2", "#D55E00", "#8C8C8C"
 DPI = 110
@@ -344,8 +344,13 @@ Difference = expressive − control. Every statistical decision is explained in
 """
 
 
-def write_outputs(analysis: Analysis, out_dir: Path) -> list[Path]:
-    """Write table2.md, table2.csv, results.csv, report.md, plots/*.png and report.html."""
+def write_outputs(analysis: Analysis | SetsAnalysis, out_dir: Path) -> list[Path]:
+    """Write table2.md, table2.csv, results.csv, report.md, plots/*.png and report.html (and,
+    for a file of two preset sets, comparison.csv, plots per set and plots/comparison.png)."""
+    if isinstance(analysis, SetsAnalysis):
+        if analysis.single is None:
+            return _write_sets(analysis, out_dir)
+        analysis = analysis.single
     out_dir.mkdir(parents=True, exist_ok=True)
     plot_dir = out_dir / "plots"
     plot_dir.mkdir(exist_ok=True)
@@ -367,5 +372,171 @@ def write_outputs(analysis: Analysis, out_dir: Path) -> list[Path]:
     sha = hashlib.sha256(src.read_bytes()).hexdigest() if src.is_file() else None
     report = out_dir / "report.html"
     report.write_text(html_report(analysis, plots, sha), encoding="utf-8")
+    written.append(report)
+    return written
+
+
+# ----- two preset sets ------------------------------------------------------------------------
+FIRST, SECOND = "#E69F00", "#0072B2"  # Okabe–Ito orange and blue
+
+
+def plot_comparison(comparison, path: Path) -> Path:
+    """Per state the mean d (expressive − control) of each set with its 95 % CI (PNG)."""
+    from .table import sets_marks
+
+    c = comparison
+    fig = Figure(figsize=(9.0, 7.2), dpi=DPI)
+    ax = fig.subplots(1, 1, gridspec_kw={})
+    fig.subplots_adjust(left=0.2, right=0.97, top=0.92, bottom=0.12)
+    y = np.arange(len(c.results))[::-1].astype(float)
+    for offset, colour, label, attr in (
+        (0.14, FIRST, c.first, "first_d"),
+        (-0.14, SECOND, c.second, "second_d"),
+    ):
+        means, halves = [], []
+        for res in c.results:
+            m, h = _mean_ci(getattr(res, attr))
+            means.append(m)
+            halves.append(h if math.isfinite(h) else 0.0)
+        ax.errorbar(means, y + offset, xerr=halves, fmt="o", color=colour, capsize=3, lw=1.4, label=label)
+    ax.axvline(0, color="#555555", lw=0.8, ls=":")
+    alpha = c.settings.alpha
+    names = [f"{r.state.capitalize()} {sets_marks(r, alpha)}".rstrip() for r in c.results]
+    ax.set_yticks(y, names)
+    for tick, res in zip(ax.get_yticklabels(), c.results, strict=True):
+        tick.set_fontweight("bold" if res.significant(alpha) else "normal")
+    ax.set_xlabel("mean d = expressive − control (95 % CI)")
+    ax.grid(axis="x", color="#e5e5e5", lw=0.8, zorder=0)
+    for side in ("top", "right"):
+        ax.spines[side].set_visible(False)
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
+    fig.suptitle(
+        f"{c.second} against {c.first}: the effect of the respiration per state ({c.design} subjects)",
+        fontsize=11,
+        fontweight="bold",
+    )
+    fig.savefig(path)
+    return path
+
+
+def _set_section_html(analysis: Analysis, plots: dict[str, Path], level: str = "h2") -> str:
+    s = analysis.settings
+    figures = "".join(
+        f'<h4>{_e(state.capitalize())}</h4><img alt="{_e(state)}: paired ratings" src="{_png(path)}">'
+        for state, path in plots.items()
+        if state != "all"
+    )
+    tests = sum(1 for r in analysis.results if math.isfinite(r.p))
+    note = DETAIL_NOTE.format(tests=tests, alpha=s.alpha, power=s.power)
+    name = _e(analysis.presets)
+    return f"""<h2 id="set-{name}">Preset set {name}</h2>
+<p>{analysis.participants} participants.</p>
+{_incomplete_html(analysis)}
+{_table2_html(analysis)}
+<h3>Paired ratings ({name})</h3>
+<img alt="{name}, all states: paired ratings" src="{_png(plots["all"])}">
+<h3>Details ({name})</h3>
+<p class="notes">{_e(note)}</p>
+{_grid_html(table.detail_rows(analysis), "details")}
+<h3>Compared with the paper ({name})</h3>
+{_grid_html(table.comparison_rows(analysis))}
+<h3>Each state ({name})</h3>
+{figures}
+"""
+
+
+def _sets_table_html(comparison) -> str:
+    rows = table.sets_rows(comparison)
+    body = "".join(
+        f"<tr><td>{_e(name)}{f'<sup>{_e(mk)}</sup>' if mk else ''}</td>"
+        + "".join(f"<td>{_e(cell)}</td>" for cell in cells)
+        + "</tr>"
+        for name, mk, *cells in rows
+    )
+    heads = "".join(f"<th>{_e(h)}</th>" for h in table.sets_header(comparison))
+    notes = "<br>".join(
+        _e(n) if n.startswith("Mean d") else f"<sup>{_e(n[0])}</sup>{_e(n[1:])}"
+        for n in table.sets_footnotes(comparison)
+    )
+    return (
+        f'<table class="t2" id="comparison"><caption>{_e(table.sets_caption(comparison))}</caption>'
+        f'<thead><tr>{heads}</tr></thead><tbody>{body}</tbody></table>\n<p class="notes">{notes}</p>'
+    )
+
+
+def html_sets_report(
+    analysis: SetsAnalysis,
+    plots: dict[str, dict[str, Path]],
+    comparison_plot: Path | None,
+    source_sha256: str | None,
+) -> str:
+    """The self-contained report of a file of several preset sets: the comparison first, then
+    each set's Table 2, plots and details."""
+    s = analysis.settings
+    source = _e(analysis.source)
+    if source_sha256:
+        source += f" (SHA-256 <code>{source_sha256}</code>)"
+    c = analysis.comparison
+    compared = ""
+    if c is not None:
+        left_out = (
+            f'<div class="warn">{c.left_out} participant(s) rated one set only and are left out of the '
+            f"within-subjects comparison ({c.in_both} rated both).</div>"
+            if c.mixed
+            else ""
+        )
+        compared = f"<h2>The preset sets compared</h2>\n{left_out}\n{_sets_table_html(c)}\n" + (
+            f'<img alt="mean d per state and set" src="{_png(comparison_plot)}">' if comparison_plot else ""
+        )
+    sets = "".join(_set_section_html(a, plots[a.presets]) for a in analysis.sets)
+    names = ", ".join(a.presets for a in analysis.sets)
+    return f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8">
+<title>Respira study analysis: {_e(analysis.source)}</title>
+<style>{CSS}</style></head><body>
+<h1>Study analysis</h1>
+<p>Data: {source}; preset sets {_e(names)}. Settings: {_settings_html(s)}.
+Difference = expressive − control. Every statistical decision is explained in
+<code>docs/analysis.md</code>.</p>
+{compared}
+{sets}
+<p class="notes">{_e(_versions())}</p>
+</body></html>
+"""
+
+
+def _write_sets(analysis: SetsAnalysis, out_dir: Path) -> list[Path]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    plot_dir = out_dir / "plots"
+    plot_dir.mkdir(exist_ok=True)
+    texts = [
+        ("table2.md", table.sets_analysis_markdown(analysis)),
+        ("table2.csv", table.sets_table2_csv(analysis)),
+        ("results.csv", table.sets_results_csv(analysis)),
+        ("report.md", table.sets_markdown_report(analysis)),
+    ]
+    if analysis.comparison is not None:
+        texts.append(("comparison.csv", table.sets_csv(analysis.comparison)))
+    written = []
+    for name, text in texts:
+        path = out_dir / name
+        path.write_text(text, encoding="utf-8")
+        written.append(path)
+    layout: list = []
+    plots: dict[str, dict[str, Path]] = {}
+    for a in analysis.sets:
+        folder = plot_dir / a.presets
+        folder.mkdir(exist_ok=True)
+        plots[a.presets] = {r.state: plot_state(r, folder / f"{r.state}.png", layout) for r in a.results}
+        plots[a.presets]["all"] = plot_overview(a, folder / "all.png")
+        written += list(plots[a.presets].values())
+    comparison_plot = None
+    if analysis.comparison is not None:
+        comparison_plot = plot_comparison(analysis.comparison, plot_dir / "comparison.png")
+        written.append(comparison_plot)
+    src = Path(analysis.source)
+    sha = hashlib.sha256(src.read_bytes()).hexdigest() if src.is_file() else None
+    report = out_dir / "report.html"
+    report.write_text(html_sets_report(analysis, plots, comparison_plot, sha), encoding="utf-8")
     written.append(report)
     return written

@@ -21,6 +21,12 @@ Calibration (:func:`population`), all computed exactly from normal and bivariate
 :func:`simulate` draws participants from these populations with a seeded ``numpy`` Generator and
 randomises, per participant, the order of the 14 states and, within each state, the order of
 the two conditions (shown one after the other), recorded in ``position``.
+
+The second preset set (``respira2026``) is a **made-up model**, not an estimate: the same
+populations with the latent mean of the expressive condition shifted by :data:`SECOND_SET_SHIFT`
+for the states the set changes, and a participant's latent values of the two sets correlated
+by :data:`CROSS_SET_RHO`. Within subjects every participant rates both sets (one block of 28
+after the other, the order random); between subjects the participants alternate between them.
 """
 
 from __future__ import annotations
@@ -34,7 +40,7 @@ import numpy as np
 from scipy import optimize
 from scipy.stats import multivariate_normal, norm
 
-from ..library import STATES
+from ..library import DEFAULT_PRESETS, PRESET_SETS, STATES
 from .data import CONDITIONS, Rating
 from .paper import TABLE2
 from .paper import N as PAPER_N
@@ -42,6 +48,22 @@ from .paper import N as PAPER_N
 RATINGS = np.arange(1, 11)
 CUTS = np.arange(1.5, 10.0, 1.0)  # the 9 cut points between the ratings 1..10 on the latent scale
 START = dt.datetime(2010, 3, 1, 9, 0, tzinfo=dt.UTC)  # simulated sessions start in the 30 days after
+
+#: The made-up effect model of the second set: the shift of the expressive condition's latent
+#: mean (rating units) for the states respira2026 changes; the control condition is unchanged.
+SECOND_SET_SHIFT = {
+    "relaxation": 1.0,
+    "focus": 1.2,  # the paper's effect was against the hypothesis (−0.82); the shift reverses it
+    "panic": 0.4,
+    "disgust": 0.8,
+    "surprise": 0.8,
+    "sadness": 0.8,
+    "joy": 1.0,
+}
+#: The made-up latent correlation of a participant's ratings of the same state and condition
+#: in the two sets (within subjects).
+CROSS_SET_RHO = 0.6
+DESIGNS = ("within", "between")
 
 
 # ----- the discretised normal -------------------------------------------------------------
@@ -215,55 +237,107 @@ def population() -> dict[str, Population]:
 
 
 # ----- drawing ----------------------------------------------------------------------------
-def draw_ratings(participants: int, seed: int | None = 0) -> dict[str, np.ndarray]:
-    """Per state an (participants, 2) int array of (control, expressive) ratings.
+def _latent(participants: int, seed: int | None, presets: str) -> dict[str, np.ndarray]:
+    """Per state the (participants, 2) independent standard normals behind the ratings of a set:
+    paper2010's from the seed's first stream, the second set's correlated with them by
+    :data:`CROSS_SET_RHO` through a third stream."""
+    streams = np.random.SeedSequence(seed).spawn(2)[0].spawn(len(STATES))
+    first = {
+        state: np.random.default_rng(ss).standard_normal((participants, 2))
+        for state, ss in zip(STATES, streams, strict=True)
+    }
+    if presets == DEFAULT_PRESETS:
+        return first
+    own = np.random.SeedSequence(seed, spawn_key=(2, PRESET_SETS.index(presets))).spawn(len(STATES))
+    k = CROSS_SET_RHO
+    return {
+        state: k * first[state]
+        + math.sqrt(1.0 - k * k) * np.random.default_rng(ss).standard_normal((participants, 2))
+        for state, ss in zip(STATES, own, strict=True)
+    }
+
+
+def draw_ratings(
+    participants: int, seed: int | None = 0, presets: str = DEFAULT_PRESETS
+) -> dict[str, np.ndarray]:
+    """Per state an (participants, 2) int array of (control, expressive) ratings of a preset set.
 
     Participant i's ratings depend only on the seed and i (a larger sample extends a smaller one).
     """
+    if presets not in PRESET_SETS:
+        raise ValueError(f"presets must be one of {', '.join(PRESET_SETS)}, not {presets!r}")
     pops = population()
-    streams = np.random.SeedSequence(seed).spawn(2)[0].spawn(len(STATES))
+    latent = _latent(participants, seed, presets)
     out = {}
-    for state, ss in zip(STATES, streams, strict=True):
+    for state in STATES:
         p = pops[state]
-        z = np.random.default_rng(ss).standard_normal((participants, 2))
+        z = latent[state]
+        shift = SECOND_SET_SHIFT.get(state, 0.0) if presets != DEFAULT_PRESETS else 0.0
         xc = z[:, 0]
         xe = p.rho * z[:, 0] + math.sqrt(1.0 - p.rho**2) * z[:, 1]
         rc = 1 + np.searchsorted(CUTS, p.control_mu + p.control_sigma * xc)
-        re = 1 + np.searchsorted(CUTS, p.expressive_mu + p.expressive_sigma * xe)
+        re = 1 + np.searchsorted(CUTS, p.expressive_mu + shift + p.expressive_sigma * xe)
         out[state] = np.stack([rc, re], axis=1).astype(int)
     return out
 
 
-def simulate(participants: int, seed: int | None = 0) -> list[Rating]:
-    """A long-format data set (see docs/study-data.md) of ``participants`` simulated people."""
+def simulate(
+    participants: int,
+    seed: int | None = 0,
+    presets: tuple[str, ...] = (DEFAULT_PRESETS,),
+    design: str = "within",
+) -> list[Rating]:
+    """A long-format data set (see docs/study-data.md) of ``participants`` simulated people.
+
+    ``presets``: the preset sets rated (one or two of library.PRESET_SETS); with two, ``design``
+    says whether every participant rates both (``within``: 56 ratings each) or participants
+    alternate between them (``between``: the odd-numbered rate the first, the even the second).
+    The default, paper2010 alone, gives the same data set as before the sets existed.
+    """
     if participants < 1:
         raise ValueError(f"participants must be at least 1, not {participants}")
-    ratings = draw_ratings(participants, seed)
+    presets = tuple(presets)
+    unknown = [p for p in presets if p not in PRESET_SETS]
+    if not presets or unknown or len(set(presets)) != len(presets):
+        raise ValueError(
+            f"presets must be distinct names of {', '.join(PRESET_SETS)}, not {', '.join(presets) or 'none'}"
+        )
+    if design not in DESIGNS:
+        raise ValueError(f"design must be within or between, not {design!r}")
+    ratings = {p: draw_ratings(participants, seed, p) for p in presets}
     order_rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[1])
     width = max(3, len(str(participants)))
     rows: list[Rating] = []
     for i in range(participants):
         pid = f"P{i + 1:0{width}d}"
         clock = START + dt.timedelta(seconds=float(order_rng.uniform(0, 30 * 86400)))
+        if len(presets) == 1:
+            blocks = presets
+        elif design == "between":
+            blocks = (presets[i % len(presets)],)
+        else:
+            blocks = tuple(presets[k] for k in order_rng.permutation(len(presets)))
         position = 0
-        for s in order_rng.permutation(len(STATES)):
-            state = STATES[s]
-            for c in order_rng.permutation(2):
-                position += 1
-                rt = int(round(float(order_rng.lognormal(math.log(9000.0), 0.35))))
-                clock += dt.timedelta(milliseconds=rt + 1000)
-                rows.append(
-                    Rating(
-                        pid,
-                        state,
-                        CONDITIONS[c],
-                        position,
-                        int(ratings[state][i, c]),
-                        rt,
-                        clock.replace(microsecond=clock.microsecond // 1000 * 1000),
-                        0,
+        for block in blocks:
+            for s in order_rng.permutation(len(STATES)):
+                state = STATES[s]
+                for c in order_rng.permutation(2):
+                    position += 1
+                    rt = int(round(float(order_rng.lognormal(math.log(9000.0), 0.35))))
+                    clock += dt.timedelta(milliseconds=rt + 1000)
+                    rows.append(
+                        Rating(
+                            pid,
+                            state,
+                            CONDITIONS[c],
+                            position,
+                            int(ratings[block][state][i, c]),
+                            rt,
+                            clock.replace(microsecond=clock.microsecond // 1000 * 1000),
+                            0,
+                            block,
+                        )
                     )
-                )
     return rows
 
 
