@@ -32,6 +32,15 @@ def stimuli(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.fixture(scope="session")
+def stimuli_b(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The second preset set's 28 placeholder videos (0.5 s, a manifest naming respira2026;
+    they differ from ``stimuli``'s)."""
+    from respira.survey.placeholders import make_stimuli
+
+    return make_stimuli(tmp_path_factory.mktemp("stimuli-b") / "videos", seconds=0.5, presets="respira2026")
+
+
+@pytest.fixture(scope="session")
 def dist() -> Path:
     if not (DIST / "index.html").is_file():
         pytest.fail(

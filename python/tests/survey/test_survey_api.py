@@ -642,8 +642,8 @@ def test_the_store_refuses_what_the_checks_let_through(db):
     def bad(tx):
         tx.execute(
             "INSERT INTO ratings (participant, state, condition, position, rating, response_time_ms, "
-            "rated_ms, request_id, presets) VALUES ('P', 'joy', 'control', 1, 11, 0, 0, 'r-0123456789abcdef', "
-            "'paper2010')"
+            "rated_ms, request_id, presets) "
+            "VALUES ('P', 'joy', 'control', 1, 11, 0, 0, 'r-0123456789abcdef', 'paper2010')"
         )
 
     before = snapshot(db)
