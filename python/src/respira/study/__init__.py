@@ -6,9 +6,11 @@ tables, plots and the HTML report (docs/analysis.md explains every statistical d
     analysis = study.analyze(data)               # 14 StateResults, paper order
     print(study.table.markdown(analysis))        # Table 2
     study.simulate.simulate(41, seed=0)          # ratings like the paper's (population effects)
+    both = study.analyze_sets(data)              # Table 2 per preset set; with two, .comparison
 
-Modules: ``data`` (CSV format), ``stats`` (tests), ``table`` (Table 2 layout), ``report`` (plots,
-HTML), ``simulate``, ``paper`` (the published Table 2); the commands are in
+Modules: ``data`` (CSV format), ``stats`` (tests), ``compare`` (two preset sets per state),
+``table`` (Table 2 and 3 layout), ``report`` (plots, HTML), ``simulate``, ``paper`` (the
+published Table 2); the commands are in
 :mod:`respira.cli.study`. The heavy imports (scipy, statsmodels, matplotlib) happen on first use.
 """
 
@@ -21,11 +23,13 @@ _EXPORTS = {
     "DataError": ("data", "DataError"),
     "StudyData": ("data", "StudyData"),
     "analyze": ("stats", "analyze"),
+    "analyze_sets": ("stats", "analyze_sets"),
+    "SetsAnalysis": ("stats", "SetsAnalysis"),
     "Settings": ("stats", "Settings"),
     "Analysis": ("stats", "Analysis"),
     "TABLE2": ("paper", "TABLE2"),
 }
-_MODULES = ("data", "paper", "report", "simulate", "stats", "table")
+_MODULES = ("compare", "data", "paper", "report", "simulate", "stats", "table")
 
 __all__ = sorted(_EXPORTS) + list(_MODULES)
 

@@ -192,11 +192,18 @@ def compare_within(
     t = paired_t(first_d, second_d)
     w = wilcoxon_spss(first_d, second_d, settings.n_for_r) if n else None
     rank, reason = _rank_wanted(settings, [("differences", nm)])
+    if n and np.ptp(diff) == 0 and settings.test != "wilcoxon":  # not a normality question
+        rank, reason = False, ""
     test = "wilcoxon" if rank else "t"
     if n < MIN_PAIRS:
         test, reason = "", f"too few pairs for a test (n = {n}; at least {MIN_PAIRS})"
     elif test == "t" and not math.isfinite(t.p):
-        if settings.test != "t" and w is not None and w.n_nonzero >= min_nonzero(settings.alpha):
+        if w is not None and w.n_nonzero == 0:
+            test, reason = (
+                "",
+                "every difference is 0 (the same effect in both sets for everyone): nothing to test",
+            )
+        elif settings.test != "t" and w is not None and w.n_nonzero >= min_nonzero(settings.alpha):
             test, reason = "wilcoxon", "every difference is the same: no variance for the t-test"
         else:
             test, reason = "", "t-test not computable (the differences have no variance)"
@@ -235,18 +242,22 @@ def compare_between(
     nm1 = normality(d1, settings.lilliefors_p, settings.alpha)
     nm2 = normality(d2, settings.lilliefors_p, settings.alpha)
     rank, reason = _rank_wanted(settings, [("first set", nm1), ("second set", nm2)])
+    welch_ok = n1 >= 2 and n2 >= 2 and (np.ptp(d1) > 0 or np.ptp(d2) > 0)
+    if n1 and n2 and not welch_ok and settings.test != "wilcoxon":  # not a normality question
+        rank, reason = False, ""
     test = "mann-whitney" if rank else "welch"
     mw = mann_whitney(d1, d2)
-    welch_ok = n1 >= 2 and n2 >= 2 and (np.ptp(d1) > 0 or np.ptp(d2) > 0)
     if min(n1, n2) < MIN_PAIRS:
         test, reason = "", f"too few participants for a test (n = {n1} and {n2}; at least {MIN_PAIRS} each)"
     elif test == "welch" and not welch_ok:
-        if settings.test != "t" and math.isfinite(mw.p):
+        if not math.isfinite(mw.p):
+            test, reason = "", "every difference is the same in both sets: nothing to test"
+        elif settings.test != "t":
             test, reason = "mann-whitney", "every difference is the same within each set: no variance for t"
         else:
             test, reason = "", "Welch's t-test not computable (no variance in either set)"
     if test == "mann-whitney" and not math.isfinite(mw.p):
-        test, reason = "", "Mann–Whitney test not computable (every difference is the same)"
+        test, reason = "", "every difference is the same in both sets: nothing to test"
     statistic = df = p = r = NAN
     r_n = 0
     if test == "welch":
