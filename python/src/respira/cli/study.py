@@ -152,7 +152,10 @@ def register(top: argparse._SubParsersAction) -> None:
         description="Per state: mean (SD) per condition, normality (Lilliefors K-S, "
         "Shapiro-Wilk), the dependent t-test or the SPSS-like Wilcoxon signed-rank test, "
         "two-sided p, Holm-adjusted p, Rosenthal's r, 95 % CI of the mean difference, "
-        "participants needed for the power target. See docs/analysis.md.",
+        "participants needed for the power target. A file of two preset sets (column presets) "
+        "gets Table 2 per set and Table 3: per state the second set's effect against the first's "
+        "(within subjects: paired t / Wilcoxon on the paired differences; between: Welch / "
+        "Mann-Whitney). See docs/analysis.md.",
     )
     a.add_argument("data", metavar="DATA.csv", help="ratings in the long format (docs/study-data.md)")
     a.add_argument("-o", "--output", metavar="DIR", help="write tables, plots and report.html here")
