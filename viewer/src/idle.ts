@@ -10,6 +10,12 @@
  * - Blinks: time is cut into slots of {@link BLINK_SLOT} s; each slot has one blink at a seeded
  *   offset (so blinks come every 1.2–6 s, about 17 a minute), closing in 0.07 s, closed 0.05 s,
  *   opening in 0.16 s; one slot in five adds a second blink 0.35 s later.
+ * - Pauses ({@link IdleClock}): the sway can be evaluated on a warped clock τ(t) instead of t, whose
+ *   speed dτ/dt eases from 1 to 0 over {@link EASE} s before an interval, is 0 inside it and eases
+ *   back to 1 over {@link EASE} s after it (smoothstep speeds; τ is their closed-form integral).
+ *   So the body holds still during the interval with no jump at either end, and τ is still a pure
+ *   function of t: seeking anywhere gives the same pose. Blinks always run on t. The staging
+ *   pauses the sway while a state's `still` layers play (staging.ts).
  */
 
 import { noise } from "respira";
@@ -123,15 +129,128 @@ export function restPose(): IdlePose {
   };
 }
 
-/** The idle pose of `seed` at time `t` (seconds), written into `out`. */
-export function idlePose(seed: number, t: number, out: IdlePose = restPose()): IdlePose {
+/**
+ * The idle pose of `seed` at time `t` (seconds), written into `out`: the sway (joints and fingers)
+ * at `swayTime` (an {@link IdleClock}'s τ(t); default t), the blinks at `t`.
+ */
+export function idlePose(
+  seed: number,
+  t: number,
+  out: IdlePose = restPose(),
+  swayTime: number = t,
+): IdlePose {
+  const u = swayTime;
   for (let i = 0; i < CHANNELS.length; i++) {
     const name = CHANNELS[i] as keyof typeof AMPLITUDE;
-    angles(seed, i, AMPLITUDE[name], t, (out as unknown as Record<string, Angles>)[name]);
+    angles(seed, i, AMPLITUDE[name], u, (out as unknown as Record<string, Angles>)[name]);
   }
   // arms swing a little together with the spine's lean, fingers curl slowly
-  out.fingersL = FINGERS * DEG * (0.6 + 0.4 * sway(seed, 90, t));
-  out.fingersR = FINGERS * DEG * (0.6 + 0.4 * sway(seed, 91, t));
+  out.fingersL = FINGERS * DEG * (0.6 + 0.4 * sway(seed, 90, u));
+  out.fingersR = FINGERS * DEG * (0.6 + 0.4 * sway(seed, 91, u));
   out.blink = blinkAt(seed, t);
   return out;
+}
+
+/** Seconds the idle clock takes to stop before a pause and to start again after it. */
+export const EASE = 0.2;
+
+/** ∫₀ˣ smoothstep(u) du = x³ − x⁴/2, for x ∈ [0, 1]. */
+function ramp(x: number): number {
+  return x * x * x - (x * x * x * x) / 2;
+}
+
+/** A pause of the idle clock: its speed is 0 on [start, end] (`end` may be Infinity). */
+export type Pause = readonly [start: number, end: number];
+
+/**
+ * The idle motion's clock with pauses: τ(t), a pure function of t. Its speed dτ/dt is 1 away from
+ * the pauses; over the {@link EASE} s before a pause it falls as 1 − smoothstep to 0, stays 0 from
+ * the pause's start to its end, and over the {@link EASE} s after it rises as smoothstep back to 1.
+ * τ is the closed-form integral of that speed (each pause loses its length plus EASE seconds), so
+ * it is continuous, monotone and smooth (its speed is C¹). Pauses closer than 2·EASE s (their ramps
+ * would meet) are merged into one; empty ones (end ≤ start) are dropped.
+ */
+export class IdleClock {
+  /** The pauses, sorted and merged. */
+  readonly pauses: readonly Pause[];
+  /** The time lost before each pause (the sum over the earlier ones). */
+  private readonly lost: readonly number[];
+
+  constructor(
+    pauses: readonly Pause[] = [],
+    readonly ease: number = EASE,
+  ) {
+    const sorted = pauses
+      .filter(([a, b]) => Number.isFinite(a) && b > a)
+      .map(([a, b]) => [a, b] as [number, number])
+      .sort((x, y) => x[0] - y[0]);
+    const merged: [number, number][] = [];
+    for (const p of sorted) {
+      const last = merged[merged.length - 1];
+      if (last && p[0] - last[1] < 2 * ease - 1e-9) last[1] = Math.max(last[1], p[1]);
+      else merged.push(p);
+    }
+    this.pauses = Object.freeze(merged.map((p) => Object.freeze(p) as Pause));
+    const lost: number[] = [];
+    let sum = 0;
+    for (const [a, b] of merged) {
+      lost.push(sum);
+      sum += b - a + ease;
+    }
+    this.lost = Object.freeze(lost);
+  }
+
+  /** τ(t): the idle motion's time at stimulus time t. */
+  at(t: number): number {
+    const r = this.ease;
+    let lost = 0;
+    for (let i = 0; i < this.pauses.length; i++) {
+      const [a, b] = this.pauses[i];
+      lost = this.lost[i];
+      if (t <= a - r) return t - lost;
+      if (t < a) return t - lost - r * ramp((t - (a - r)) / r);
+      if (t <= b) return a - r / 2 - lost; // still: exactly the same τ all through the pause
+      if (t < b + r) return a - r / 2 - lost + r * ramp((t - b) / r);
+      lost += b - a + r;
+    }
+    return t - lost;
+  }
+
+  /**
+   * This clock up to `t`, then `pauses` (absolute times) instead of its pauses that had not begun
+   * easing in by `t` — the live viewer's replayed event. τ is unchanged up to t (so the pose does
+   * not jump). A new pause starts EASE s after `t` at the earliest (its easing starts at t); one
+   * that would start while a pause of this clock is easing out waits until that has ended and
+   * then eases in; one overlapping a pause under way extends it.
+   */
+  replan(t: number, pauses: readonly Pause[]): IdleClock {
+    const r = this.ease;
+    const kept: Pause[] = [];
+    let earliest = t + r;
+    for (const [a, b] of this.pauses) {
+      if (a - r >= t) continue; // not begun by t: replaced
+      kept.push([a, b]);
+      if (t > b) earliest = Math.max(earliest, b + 2 * r);
+    }
+    const later = pauses.map(([a, b]) => [Math.max(a, earliest), b] as const);
+    return new IdleClock([...kept, ...later], r);
+  }
+
+  /** dτ/dt at t, in [0, 1]. */
+  speed(t: number): number {
+    const r = this.ease;
+    for (const [a, b] of this.pauses) {
+      if (t <= a - r) return 1;
+      if (t < a) {
+        const x = (t - (a - r)) / r;
+        return 1 - x * x * (3 - 2 * x);
+      }
+      if (t <= b) return 0;
+      if (t < b + r) {
+        const x = (t - b) / r;
+        return x * x * (3 - 2 * x);
+      }
+    }
+    return 1;
+  }
 }

@@ -1,28 +1,57 @@
 /**
- * The study's presets, installed once for the whole page: spec/affects.json and spec/study.json
- * (through the `respira` package, which ships them) and spec/faces.json (the expression presets
- * as ARKit face-unit weights; the default avatar carries the same table in its mesh extras).
+ * The study's presets, for the whole page: the two preset sets of the `respira` package (which
+ * ships their files) — `paper2010` (spec/affects.json + spec/study.json, the paper's) and
+ * `respira2026` (the same with the overlay spec/presets/respira2026.json) — and spec/faces.json
+ * (the expression presets as ARKit face-unit weights; the default avatar carries the same table in
+ * its mesh extras).
+ *
+ * Both libraries are built once, when the page loads. One is in use at a time ({@link usePresets}
+ * installs it with the runtime's `useLibrary`, so the runtime's `gestures()`, `state()` … and the
+ * panel's commands read it); the page chooses it before it stages a stimulus (render mode: the
+ * `presets` option of `stage()`; live: `?presets=` and the panel). {@link stimulus} reads a named
+ * set's library directly.
  */
 
 import {
+  DEFAULT_PRESETS,
   STATES,
-  affect,
-  gestures,
   loadLibrary,
-  neutral,
-  state as studyState,
   useLibrary,
   type Affect,
   type Face,
   type Layer,
+  type Library,
   type Pattern,
+  type PresetSet,
 } from "respira";
 import affectsDoc from "respira/spec/affects.json";
+import respira2026 from "respira/spec/presets/respira2026.json";
 import studyDoc from "respira/spec/study.json";
 
 import facesDoc from "../../spec/faces.json";
 
-useLibrary(loadLibrary(affectsDoc, studyDoc));
+export { DEFAULT_PRESETS, PRESET_SETS, type PresetSet } from "respira";
+
+/** The library of each preset set. */
+export const LIBRARIES: Readonly<Record<PresetSet, Library>> = Object.freeze({
+  paper2010: loadLibrary(affectsDoc, studyDoc),
+  respira2026: loadLibrary(affectsDoc, studyDoc, respira2026),
+});
+
+let active: PresetSet = DEFAULT_PRESETS;
+useLibrary(LIBRARIES[active]);
+
+/** Make `name` the preset set in use (the runtime's `useLibrary`); returns its library. */
+export function usePresets(name: PresetSet): Library {
+  active = name;
+  useLibrary(LIBRARIES[name]);
+  return LIBRARIES[name];
+}
+
+/** The preset set in use (paper2010 until {@link usePresets} chooses another). */
+export function activePresets(): PresetSet {
+  return active;
+}
 
 /** `neutral` (the control pattern) and the 14 states, in the paper's order. */
 export const CHOICES: readonly string[] = Object.freeze(["neutral", ...STATES]);
@@ -61,42 +90,57 @@ export interface Stimulus {
   /** The gesture the expressive pattern opens with (`sigh`, `yawn`, `laugh`), or null. */
   readonly gesture: string | null;
   readonly paper: string;
+  /** Layers (by name) of the pattern or event during which the staging pauses idle motion. */
+  readonly still: readonly string[];
+  /** The preset set it comes from. */
+  readonly presets: PresetSet;
+  /** Why the set changes the state from paper2010, or null. */
+  readonly change: string | null;
 }
 
-/** The stimulus of `name` (`neutral` or one of the 14 states); throws listing the valid names. */
-export function stimulus(name: string): Stimulus {
+/**
+ * The stimulus of `name` (`neutral` or one of the 14 states) in preset set `presets` (default: the
+ * one in use); throws listing the valid names.
+ */
+export function stimulus(name: string, presets: PresetSet = active): Stimulus {
+  const library = LIBRARIES[presets];
   if (name === "neutral") {
     return {
       name,
-      pattern: neutral(),
+      pattern: library.neutral(),
       event: null,
       duration: NEUTRAL_DURATION,
       eventTime: null,
       face: { preset: "neutral", weight: 1, timing: "constant" },
       gesture: null,
       paper: "Quiet breathing: 15 breaths per minute, 5 to 25% of maximum volume (the control condition).",
+      still: Object.freeze([]),
+      presets,
+      change: null,
     };
   }
   if (!CHOICES.includes(name)) {
     throw new Error(`state: ${JSON.stringify(name)} is not one of ${CHOICES.join(", ")}`);
   }
-  const a: Affect = studyState(name);
+  const a: Affect = library.state(name);
   const top = a.pattern.layers[0];
-  const g = gestures();
-  const gesture = g.has(top.name) ? top.name : null;
+  const gesture = library.gestures().has(top.name) ? top.name : null;
   return {
     name,
-    pattern: affect(name),
+    pattern: a.pattern,
     event: a.event,
     duration: a.duration,
     eventTime: a.eventTime,
     face: a.face,
     gesture,
     paper: a.paper,
+    still: a.still,
+    presets,
+    change: a.change,
   };
 }
 
-/** The first layer of a gesture (the one its face follows). */
-export function gestureLayer(name: string): Layer | null {
-  return gestures().get(name)?.[0] ?? null;
+/** The first layer of a gesture in preset set `presets` (the one its face follows). */
+export function gestureLayer(name: string, presets: PresetSet = active): Layer | null {
+  return LIBRARIES[presets].gestures().get(name)?.[0] ?? null;
 }

@@ -13,7 +13,9 @@
  *   breather, so the control video, which breathes neutrally, shows the same face at the same
  *   times): in with the gesture's inspiration, held through its pause (and, for laughter, through
  *   the chuckles), out over its expiration plus {@link RELEASE} s. The chuckles of laughter also
- *   pulse the jaw and nod the head, one pulse per 0.1 s drop of the laugh's keyframes.
+ *   pulse the jaw and nod the head, one pulse per short drop (≤ 0.16 s) of the laugh's keyframes:
+ *   read off the laugh of the stimulus's preset set (paper2010: seven 0.1 s drops 0.25 s apart;
+ *   respira2026: nine 0.08 s drops 1/4.6 s apart).
  *
  * The startle's head pull ("quickly pull the neck backwards", with the gasp) follows the startle
  * gesture's timing from the event, in both conditions (it is part of the display, not of the
@@ -24,6 +26,17 @@
  *
  * A gesture pushed from the panel (live mode) brings its face too: at each
  * `inspiration_onset` of a layer named after a gesture, a gesture face starts then.
+ *
+ * Idle pause (the state's `still`, respira2026's surprise and disgust): in the expressive
+ * condition, while a layer named there plays (is the top of the breather's stack), the idle
+ * sway — spine, chest, neck, head, arms, fingers — holds still; blinks go on. The paper's
+ * discussion suspects that the idle motion of the spine and arms hid the breath suspension of
+ * surprise (and boredom); so the pause is part of showing the suspension. The sway runs on an
+ * {@link IdleClock} whose pauses are those layers' intervals in the expressive timeline, found
+ * once at construction by playing the stimulus on a scratch breather ({@link stillPauses}): the
+ * pose stays a pure function of (seed, t), with 0.2 s of easing before and after each pause.
+ * The control condition keeps its idle motion: it breathes neutrally, so there is no suspension
+ * for the idle motion to hide, and its sway is as in the paper's control videos (docs/render-mode.md).
  */
 
 import { Breather, IMMEDIATE, type Event, type Layer, type Pattern, type Transition } from "respira";
@@ -31,13 +44,15 @@ import { BreathBinding } from "respira/three";
 
 import type { Character } from "./character.js";
 import { FaceDriver } from "./character.js";
-import { idlePose, restPose, type Angles, type IdlePose } from "./idle.js";
+import { IdleClock, blinkAt, idlePose, restPose, type Angles, type IdlePose, type Pause } from "./idle.js";
 import {
   FACE_UNITS,
   GESTURE_FACE,
+  activePresets,
   gestureLayer,
   stimulus,
   type Condition,
+  type PresetSet,
   type Stimulus,
 } from "./presets.js";
 import type { Role } from "./rig.js";
@@ -117,13 +132,83 @@ export class GestureTiming {
   }
 }
 
-const timings = new Map<string, GestureTiming | null>();
-function timing(gesture: string): GestureTiming | null {
-  if (!timings.has(gesture)) {
-    const layer = gestureLayer(gesture);
-    timings.set(gesture, layer ? new GestureTiming(layer, RELEASE[gesture] ?? 0.4) : null);
+/** Gesture timings, per layer (each preset set has its own gesture layers). */
+const timings = new WeakMap<Layer, GestureTiming>();
+/** The timing of `gesture` as preset set `presets` defines it, or null. */
+export function timing(gesture: string, presets: PresetSet = activePresets()): GestureTiming | null {
+  const layer = gestureLayer(gesture, presets);
+  if (!layer) return null;
+  let found = timings.get(layer);
+  if (!found) timings.set(layer, (found = new GestureTiming(layer, RELEASE[gesture] ?? 0.4)));
+  return found;
+}
+
+/** Seconds of a scan with no end in sight (a still layer that never ends is paused for ever). */
+const SCAN_STEP = 3600;
+
+/**
+ * The intervals [start, end] during which a layer named in `still` plays (is the top of the
+ * stack) when `pattern` plays from 0 and, if given, `event` replaces it (`set_pattern(event,
+ * "immediate")`) at `eventTime`, up to `until` seconds — what a Performance of the expressive
+ * condition plays. Found by playing a scratch breather (seeded as the Performance's) and following
+ * its layer_pushed and layer_popped events: exact times, no sampling. A layer still playing at
+ * `until` gives an interval ending at Infinity.
+ */
+export function stillPauses(
+  still: readonly string[],
+  pattern: Pattern,
+  event: Pattern | null,
+  eventTime: number | null,
+  until: number,
+  seed = 0,
+): Pause[] {
+  const names = new Set(still);
+  if (names.size === 0) return [];
+  const b = new Breather(pattern, { seed });
+  const stack = [...b.layers].reverse(); // bottom first, as the breather's own
+  b.drainEvents();
+  const out: [number, number][] = [];
+  let open: number | null = null;
+  const at = (t: number) => {
+    const on = names.has(stack[stack.length - 1]);
+    if (on && open === null) open = t;
+    else if (!on && open !== null) {
+      out.push([open, t]);
+      open = null;
+    }
+  };
+  const follow = () => {
+    const events = b.drainEvents();
+    for (let i = 0; i < events.length; i++) {
+      const ev = events[i];
+      if (ev.type === "layer_pushed") stack.push(ev.layer);
+      else if (ev.type === "layer_popped") {
+        const k = stack.lastIndexOf(ev.layer);
+        if (k >= 0) stack.splice(k, 1);
+      }
+      if (i + 1 === events.length || events[i + 1].time !== ev.time) at(ev.time); // after all at ev.time
+    }
+    const real = [...b.layers].reverse();
+    if (real.join("\n") !== stack.join("\n")) {
+      stack.splice(0, stack.length, ...real); // (only a pop of a same-named lower layer could do this)
+      at(b.time);
+    }
+  };
+  at(0);
+  const run = (to: number) => {
+    while (b.time < to) {
+      b.update(Math.min(SCAN_STEP, to - b.time));
+      follow();
+    }
+  };
+  if (event !== null && eventTime !== null && eventTime <= until) {
+    run(eventTime);
+    b.setPattern(event, IMMEDIATE);
+    follow();
   }
-  return timings.get(gesture) ?? null;
+  run(until);
+  if (open !== null) out.push([open, Infinity]);
+  return out;
 }
 
 /** A preset as flat [unit index, weight, …] pairs (cached per preset table). */
@@ -161,6 +246,8 @@ export interface PerformanceOptions {
   seed?: number;
   /** Idle motion on (default true). */
   idle?: boolean;
+  /** The preset set (default: the one in use, presets.ts's `activePresets()`). */
+  presets?: PresetSet;
 }
 
 /** A breather event or the stimulus' eliciting event, for the plot. */
@@ -175,7 +262,15 @@ export class Performance {
   readonly stimulus: Stimulus;
   readonly condition: Condition;
   readonly seed: number;
+  /** The preset set the stimulus comes from. */
+  readonly presets: PresetSet;
   idle: boolean;
+  /**
+   * The idle sway's clock: paused while the state's `still` layers play (expressive condition;
+   * none in the control condition or in paper2010). Replaced (the past kept) when the event is
+   * replayed live.
+   */
+  clock: IdleClock;
   readonly breather: Breather;
   private _time = 0;
   private _eventDone = false;
@@ -199,13 +294,20 @@ export class Performance {
   };
 
   constructor(state: string, condition: Condition, options: PerformanceOptions = {}) {
-    this.stimulus = stimulus(state);
+    this.presets = options.presets ?? activePresets();
+    this.stimulus = stimulus(state, this.presets);
     this.condition = condition;
     this.seed = options.seed ?? 0;
     this.idle = options.idle ?? true;
     const s = this.stimulus;
-    const pattern: Pattern = condition === "expressive" ? s.pattern : stimulus("neutral").pattern;
+    const pattern: Pattern =
+      condition === "expressive" ? s.pattern : stimulus("neutral", this.presets).pattern;
     this.breather = new Breather(pattern, { seed: this.seed });
+    this.clock = new IdleClock(
+      condition === "expressive"
+        ? stillPauses(s.still, s.pattern, s.event, s.eventTime, s.duration, this.seed)
+        : [],
+    );
     this._eventAt = s.eventTime;
     const face = s.face;
     if (face.timing === "gesture" && s.gesture) {
@@ -214,7 +316,7 @@ export class Performance {
         weight: face.weight,
         start: 0,
         kind: "gesture",
-        gesture: timing(s.gesture),
+        gesture: timing(s.gesture, this.presets),
         name: s.gesture,
       });
     } else if (face.timing === "event") {
@@ -285,7 +387,15 @@ export class Performance {
     const t = this._time;
     this._eventAt = t;
     this._eventDone = true;
-    if (this.condition === "expressive" && s.event) this.breather.setPattern(s.event, IMMEDIATE);
+    if (this.condition === "expressive" && s.event) {
+      this.breather.setPattern(s.event, IMMEDIATE);
+      // the event's still layers from now on (as a scratch breather plays the event from 0)
+      const pauses = stillPauses(s.still, s.event, null, null, s.duration, this.seed);
+      this.clock = this.clock.replan(
+        t,
+        pauses.map(([a, b]) => [t + a, t + b] as const),
+      );
+    }
     for (let i = this.tracks.length - 1; i >= 0; i--)
       if (this.tracks[i].kind === "event") this.tracks.splice(i, 1);
     if (s.face.timing === "event")
@@ -311,7 +421,7 @@ export class Performance {
   private drain(): void {
     for (const ev of this.breather.drainEvents() as Event[]) {
       if (ev.type === "inspiration_onset" && GESTURE_FACE[ev.layer] && ev.time > 0) {
-        const g = timing(ev.layer);
+        const g = timing(ev.layer, this.presets);
         const already = this.tracks.some(
           (o) =>
             o.kind === "event" && o.preset === GESTURE_FACE[ev.layer] && Math.abs(o.start - ev.time) < 1e-6,
@@ -379,7 +489,7 @@ export class Performance {
       for (let k = 0; k < p.length; k += 2) units[p[k]] += p[k + 1] * s * (p[k] === JAW ? jaw : 1);
     }
     for (let i = 0; i < units.length; i++) units[i] = Math.min(1, Math.max(0, units[i]));
-    const blink = this.idle ? idlePose(this.seed, t, this.pose).blink : 0;
+    const blink = this.idle ? blinkAt(this.seed, t) : 0;
     if (blink > 0) {
       units[BLINK_L] = Math.max(units[BLINK_L], blink);
       units[BLINK_R] = Math.max(units[BLINK_R], blink);
@@ -394,7 +504,7 @@ export class Performance {
     let fingersL = 0,
       fingersR = 0;
     if (this.idle) {
-      const p = idlePose(this.seed, t, this.pose);
+      const p = idlePose(this.seed, t, this.pose, this.clock.at(t));
       for (const role of Object.keys(a) as Role[]) {
         const src = p[role];
         a[role][0] = src[0];
@@ -406,7 +516,7 @@ export class Performance {
     } else {
       for (const role of Object.keys(a) as Role[]) a[role][0] = a[role][1] = a[role][2] = 0;
     }
-    const startle = timing("startle");
+    const startle = timing("startle", this.presets);
     for (const at of this.pulls) {
       const e = startle ? startle.envelope(t - at) : 0;
       if (e > 0) for (const [role, deg] of Object.entries(PULL)) a[role as Role][0] += (deg as number) * e;
