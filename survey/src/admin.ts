@@ -11,6 +11,16 @@ interface Cell {
   mean: number | null;
 }
 
+interface SetProgress {
+  presets: string;
+  /** whether this server serves the set's videos now */
+  served: boolean;
+  /** the sessions that rate this set (a within-subjects session rates both) */
+  sessions: { started: number; completed: number };
+  ratings: number;
+  states: ({ state: string } & Record<"control" | "expressive", Cell>)[];
+}
+
 interface Progress {
   participants: {
     started: number;
@@ -23,8 +33,17 @@ interface Progress {
   ratings: { total: number; expected_per_participant: number; last_rated_at: string | null };
   median_duration_s: number | null;
   platform_id_days: number;
-  states: ({ state: string } & Record<"control" | "expressive", Cell>)[];
+  /** how this server runs the sets: single (one set), within or between */
+  design: string;
+  designs: { design: string; presets: string | null; started: number; completed: number }[];
+  sets: SetProgress[];
 }
+
+const DESIGNS: Record<string, string> = {
+  single: "one preset set",
+  within: "within subjects (every participant rates both sets)",
+  between: "between subjects (each participant is assigned one set)",
+};
 
 function esc(text: string): string {
   return text.replace(/[&<>"']/g, (c) => `&#${c.charCodeAt(0)};`);
@@ -75,8 +94,25 @@ async function show(): Promise<void> {
     return login(body.message ?? `the server answered ${response.status}`);
   }
   const p = (await response.json()) as Progress;
-  const rows = p.states
-    .map((s) => `<tr><td>${esc(s.state)}</td>${cell(s.control)}${cell(s.expressive)}</tr>`)
+  const tables = p.sets
+    .map((set) => {
+      const rows = set.states
+        .map((s) => `<tr><td>${esc(s.state)}</td>${cell(s.control)}${cell(s.expressive)}</tr>`)
+        .join("");
+      const note = set.served ? "" : " (not served now)";
+      return `<h3 data-testid="set-${esc(set.presets)}">${esc(set.presets)}${note}: ${set.ratings} ratings,
+          ${set.sessions.started} sessions started, ${set.sessions.completed} completed</h3>
+        <table class="progress">
+          <thead><tr><th>state</th><th>control n</th><th>mean</th><th>expressive n</th><th>mean</th></tr></thead>
+          <tbody>${rows}</tbody>
+        </table>`;
+    })
+    .join("");
+  const designs = p.designs
+    .map(
+      (d) =>
+        `<tr><td>${esc(d.design)}</td><td>${esc(d.presets ?? "both")}</td><td>${d.started}</td><td>${d.completed}</td></tr>`,
+    )
     .join("");
   root.innerHTML = `
     <div class="stats">
@@ -91,18 +127,24 @@ async function show(): Promise<void> {
         <span>platform ids with more than one session</span></div>
     </div>
     <div class="card">
-      <h2>Ratings per state</h2>
-      <table class="progress">
-        <thead><tr><th>state</th><th>control n</th><th>mean</th><th>expressive n</th><th>mean</th></tr></thead>
-        <tbody>${rows}</tbody>
+      <h2>Sessions per design and set</h2>
+      <p data-testid="design">This server runs ${esc(DESIGNS[p.design] ?? p.design)}: ${p.ratings.expected_per_participant} videos
+      per participant.</p>
+      <table class="progress" data-testid="designs">
+        <thead><tr><th>design</th><th>set</th><th>started</th><th>completed</th></tr></thead>
+        <tbody>${designs}</tbody>
       </table>
+    </div>
+    <div class="card">
+      <h2>Ratings per state</h2>
+      ${tables}
       <p class="hint">Last rating: ${esc(p.ratings.last_rated_at ?? "none yet")}</p>
     </div>
     <div class="card">
       <h2>Data</h2>
       <p>Ratings in long format (<code>participant, state, condition, position, rating, response_time_ms,
-      rated_at, play_to_rating_ms</code>), and one row per participant (demographics, timing, platform
-      ids).</p>
+      rated_at, play_to_rating_ms, presets</code>), and one row per participant (demographics, timing,
+      platform ids, design and assigned set).</p>
       <div class="downloads">
         <button class="jspsych-btn btn-primary" data-export="ratings.csv">ratings.csv</button>
         <button class="jspsych-btn" data-export="ratings.json">ratings.json</button>

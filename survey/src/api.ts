@@ -20,7 +20,7 @@ export interface Session {
   completed: boolean;
   completion_code: string | null;
   completion_url?: string;
-  /** the 28 videos' length in all, for the time the survey takes */
+  /** the session's videos' length in all (28 or 56 videos), for the time the survey takes */
   watch_ms: number;
 }
 
@@ -31,6 +31,7 @@ export interface Option {
 
 export interface Study {
   states: string[];
+  /** a participant's videos: 28 per preset set they rate (56 within subjects with two sets) */
   n_trials: number;
   scale: { min: number; max: number; low: string; high: string };
   demographics: { field: string; question: string; options: Option[] }[];

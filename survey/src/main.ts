@@ -1,5 +1,6 @@
 // The participant's path: welcome → consent → demographics → resume code → instructions →
-// 28 videos (each rated 1–10 once it has played) → completion code. Each step is a jsPsych
+// the session's videos (28; 56 when the survey runs two preset sets within subjects), each rated
+// 1–10 once it has played → completion code. Each step is a jsPsych
 // timeline; the server holds the truth (trial order, what is rated), this page only follows it.
 // The resume code is kept in localStorage, so a reload continues where the participant was.
 
@@ -104,6 +105,13 @@ function codeBox(code: string): string {
   return `<div class="code" data-testid="resume-code">${esc(code)}</div>`;
 }
 
+/** "two for each of": how many videos of each state a session of `n` has (2, or 4 with two sets). */
+function perState(n: number): string {
+  const each = Math.round(n / study.states.length);
+  const word = ["none", "one", "two", "three", "four", "five", "six"][each] ?? String(each);
+  return `${word} for each of`;
+}
+
 function minutes(session: Session): number {
   const watching = session.watch_ms + session.total * 250;
   return Math.max(5, Math.round((watching + session.total * 12000) / 60000 / 5) * 5);
@@ -179,7 +187,7 @@ async function welcome(platform: Record<string, string> | null): Promise<void> {
      <p class="lead">In this study you watch short videos of a virtual human and say how well it seems
      to experience an emotion or another affective state, such as excitement, relief or fear.</p>
      <ul class="facts">
-       <li><b>${study.n_trials} short videos</b>, two for each of ${study.states.length} states</li>
+       <li><b>${study.n_trials} short videos</b>, ${perState(study.n_trials)} ${study.states.length} states</li>
        <li>${privacy(platform).fact}</li>
        <li><b>Take a break any time</b>: your answers are saved as you go</li>
      </ul>`,
@@ -303,6 +311,17 @@ async function demographics(platform: Record<string, string> | null): Promise<vo
   return trials(started.resume_code, started.session);
 }
 
+/** How a state's videos follow each other: as one pair, or (two preset sets) as two pairs. */
+function pairs(session: Session): string {
+  if (session.total <= 2 * study.states.length) {
+    return `<p>The two videos of a state follow each other. They may differ only a little: watch the whole
+      body, not just the face.</p>`;
+  }
+  return `<p>The videos come in pairs: the two videos of a pair show the same state and follow each other.
+    Each state comes in two pairs, at different times. The videos may differ only a little: watch the
+    whole body, not just the face, and rate each video on its own.</p>`;
+}
+
 async function instructions(session: Session): Promise<void> {
   const { low, high, min, max } = study.scale;
   const states = study.states.map((s) => `<span class="chip">${s}</span>`).join(" ");
@@ -311,10 +330,9 @@ async function instructions(session: Session): Promise<void> {
       type: Instructions,
       pages: [
         `<div class="card"><h2>What you will see</h2>
-          <p>${session.total} short videos of a virtual human, two for each of these ${study.states.length}
-          affective states:</p><p class="chips">${states}</p>
-          <p>The two videos of a state follow each other. They may differ only a little: watch the whole
-          body, not just the face.</p></div>`,
+          <p>${session.total} short videos of a virtual human, ${perState(session.total)} these
+          ${study.states.length} affective states:</p><p class="chips">${states}</p>
+          ${pairs(session)}</div>`,
         `<div class="card"><h2>How to rate</h2>
           <p>After each video, rate how well the virtual human appears to be experiencing the state
           named above the video:</p>
@@ -512,7 +530,7 @@ function decorateVideo(trial: Trial, session: Session, on: { ended: () => void; 
   const which = pair.findIndex((t) => t.position === trial.position) + 1;
   const head = document.createElement("div");
   head.className = "trial-head";
-  head.innerHTML = `<div class="trial-kicker">${esc(cap(trial.state))} · video ${which} of 2</div>
+  head.innerHTML = `<div class="trial-kicker">${esc(cap(trial.state))} · video ${which} of ${pair.length}</div>
     <div class="trial-question">How well does the virtual human appear to be experiencing
     <b>${esc(trial.state)}</b>?</div>`;
   wrapper.before(head);

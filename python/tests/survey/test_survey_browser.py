@@ -257,7 +257,7 @@ def test_a_person_takes_the_whole_survey(backend, db_url, stimuli, dist, browser
             admin.get_by_role("button", name="ratings.csv").click()
         csv_lines = Path(download.value.path()).read_text().splitlines()
         assert csv_lines[0] == (
-            "participant,state,condition,position,rating,response_time_ms,rated_at,play_to_rating_ms"
+            "participant,state,condition,position,rating,response_time_ms,rated_at,play_to_rating_ms,presets"
         )
         assert len(csv_lines) == 29
 
@@ -324,3 +324,59 @@ def test_declining_consent_stores_nothing(backend, db_url, stimuli, dist, browse
             Steps(SHOTS / "declined").shot(page, "declined")
         progress = httpx.get(server.url + "/api/admin/progress", headers=ADMIN).json()
     assert progress["participants"]["started"] == 0 and errors == []
+
+
+def test_a_within_subjects_survey_of_two_sets_in_the_browser(tmp_path, stimuli, stimuli_b, dist, browser):
+    """Two preset sets, within subjects: the pages speak of 56 videos, four for each state in
+    two pairs; a state's video is "k of 4"; the admin view has a table per set."""
+    steps = Steps(SHOTS / "within")
+    errors: list[str] = []
+    extra = ("--stimuli", str(stimuli_b), "--design", "within")
+    with ServerProcess(f"sqlite:///{tmp_path / 'within.db'}", stimuli, extra=extra) as server:
+        page = watch_page(browser(viewport={"width": 1100, "height": 980}).new_page(), errors)
+        page.goto(server.url + "/")
+        page.get_by_role("button", name="Start", exact=True).wait_for()
+        welcome = page.locator(".card").inner_text()
+        assert "56 short videos, four for each of 14 states" in welcome, welcome
+        steps.shot(page, "welcome")
+        page.get_by_role("button", name="Start", exact=True).click()
+        page.get_by_role("button", name="I agree — continue").click()
+        page.get_by_text("About you").wait_for()
+        for label in ("31–40 years", "male", "college", "Asia"):
+            page.get_by_label(label, exact=True).check()
+        page.locator("#jspsych-survey-multi-choice-next").click()
+        page.locator("[data-testid=resume-code]").wait_for()
+        page.get_by_role("button", name="Continue", exact=True).click()
+        page.get_by_text("What you will see").wait_for()
+        seen = page.locator(".card").inner_text()
+        assert "56 short videos of a virtual human, four for each of these 14" in seen, seen
+        assert "Each state comes in two pairs" in seen, seen
+        steps.shot(page, "instructions")
+        for _ in range(3):
+            page.locator("#jspsych-instructions-next").click()
+        from playwright.sync_api import expect
+
+        for position in (1, 2, 3):
+            page.wait_for_selector("video.stimulus")
+            expect(page.locator("#progress-text")).to_have_text(f"Video {position} of 56", timeout=20_000)
+            kicker = page.locator(".trial-kicker").inner_text()
+            assert re.search(r"video [1-4] of 4$", kicker, re.IGNORECASE), kicker
+            if position == 1:
+                steps.shot(page, "first-video")
+            page.wait_for_selector("button.rating:not([disabled])", timeout=20_000)
+            page.get_by_role("button", name="rating 5", exact=True).click()
+        expect(page.locator("#progress-text")).to_have_text("Video 4 of 56", timeout=20_000)
+        rows = httpx.get(server.url + "/api/admin/ratings.json", headers=ADMIN).json()
+        assert [r["position"] for r in rows] == [1, 2, 3] and all(r["presets"] for r in rows)
+        admin = watch_page(browser(viewport={"width": 1100, "height": 900}).new_page(), errors)
+        admin.goto(server.url + "/admin")
+        admin.locator("#token").fill(ADMIN_TOKEN)
+        admin.locator("#enter").click()
+        admin.get_by_text("Sessions per design and set").wait_for()
+        for name in ("paper2010", "respira2026"):
+            heading = admin.locator(f"[data-testid=set-{name}]").inner_text()
+            n = sum(r["presets"] == name for r in rows)
+            assert heading.startswith(f"{name}: {n} ratings"), heading
+        assert "This server runs within subjects" in admin.locator("[data-testid=design]").inner_text()
+        steps.shot(admin, "admin", full=True)
+    assert errors == []
