@@ -240,6 +240,8 @@ def test_analyze_refuses_a_file_of_two_sets_and_pairs_needs_a_subset(within41):
     with pytest.raises(ValueError, match="subset"):
         d.pairs("joy")
     assert d.subset(FIRST).pairs("joy").n == 41
+    with pytest.raises(ValueError, match="two preset sets"):
+        compare.compare(d.subset(FIRST))
 
 
 # ----- the comparison against scipy -------------------------------------------------------------

@@ -294,8 +294,12 @@ def compare(
 ) -> Comparison:
     """The second preset set of the file against the first (library.PRESET_SETS order)."""
     sets = data.presets
-    first = first or sets[0]
-    second = second or next(p for p in sets if p != first)
+    first = first or (sets[0] if sets else "")
+    second = second or next((p for p in sets if p != first), "")
+    if first not in sets or second not in sets or first == second:
+        raise ValueError(
+            f"{data.source}: two preset sets of the file are needed (it holds {', '.join(sets)})"
+        )
     who = {p: {r.participant for r in data.ratings if r.presets == p} for p in (first, second)}
     both = who[first] & who[second]
     design = "within" if both else "between"
