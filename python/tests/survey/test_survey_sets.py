@@ -574,7 +574,7 @@ def test_placeholders_of_the_second_set(tmp_path, capsys, stimuli):
     from respira.cli import main
 
     assert main(["study", "placeholders", str(tmp_path / "b"), "--seconds", "0.3", "--presets", B]) == 0
-    assert "28 placeholder videos of respira2026" in capsys.readouterr().err
+    assert "28 placeholder videos (respira2026) of 0.3 s" in capsys.readouterr().err
     assert json.loads((tmp_path / "b" / "manifest.json").read_text())["presets"] == B
     sets = load_stimulus_sets([stimuli, tmp_path / "b"])  # no file shared with the first set
     assert list(sets) == [A, B]

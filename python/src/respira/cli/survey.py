@@ -352,7 +352,7 @@ def run_placeholders(args: argparse.Namespace) -> int:
     if args.presets is not None and args.presets not in PRESET_SETS:
         raise CliError(f"--presets {args.presets!r} is not a preset set ({', '.join(PRESET_SETS)})")
     make_stimuli(args.folder, args.seconds, presets=args.presets)
-    of = f" of {args.presets}" if args.presets else ""
+    of = f" ({args.presets})" if args.presets else ""
     print(
         f"respira study: wrote 28 placeholder videos{of} of {args.seconds:g} s to {args.folder}",
         file=sys.stderr,
