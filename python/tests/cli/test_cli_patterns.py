@@ -142,7 +142,7 @@ def test_affects_is_derived_from_the_loaded_patterns(capsys, monkeypatch):
     )
     table = dict(respira.affects(), panic=changed)
     monkeypatch.setattr(cli, "neutral", lambda: fast)
-    monkeypatch.setattr(cli, "affects", lambda: table)
+    monkeypatch.setattr(cli, "affects", lambda presets="paper2010": table)
     code, out, _ = run(capsys, "affects")
     assert code == 0
     rows = table_rows(out)
@@ -336,3 +336,23 @@ def test_bad_usage(capsys):
 def test_help_exits_zero(capsys):
     code, out, _ = run(capsys, "curve", "--help")
     assert code == 0 and "--condition" in out and "STATE" in out
+
+
+def test_a_preset_set_for_affects_curve_and_plot(capsys, tmp_path):
+    code, out, _ = run(capsys, "affects", "--presets", "respira2026", "--format", "json")
+    rows = {r["state"]: r for r in json.loads(out)}
+    assert code == 0 and rows["relaxation"]["duration"] == 30 and rows["relaxation"]["layers"][0]["rate"] == 8
+    assert rows["surprise"]["still"] == ["suspension"] and rows["excitement"]["change"] is None
+    code, out, _ = run(capsys, "affects")
+    assert "still" not in out and "respira2026" not in out  # the paper's table, as before
+    code, out, _ = run(capsys, "affects", "--presets", "respira2026")
+    assert "respira2026 changes from paper2010" in out and "surprise (still: suspension)" in out
+    code, out, _ = run(capsys, "curve", "relaxation", "--presets", "respira2026", "--fps", "10")
+    assert code == 0 and float(out.splitlines()[-1].split(",")[0]) == 30  # the set's 30 s video
+    code, out, _ = run(capsys, "curve", "relaxation", "--fps", "10")
+    assert float(out.splitlines()[-1].split(",")[0]) == 14
+    err = bad(capsys, "curve", "joy", "--presets", "paper2011")
+    assert "--presets: invalid choice: 'paper2011'" in err
+    path = tmp_path / "joy.png"
+    code, _, _ = run(capsys, "plot", "joy", "--presets", "respira2026", "--with-control", "-o", str(path))
+    assert code == 0 and path.stat().st_size > 10_000

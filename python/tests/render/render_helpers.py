@@ -94,11 +94,12 @@ def synthetic_video(
     fps: float = 30.0,
     seconds: float | None = None,
     as_condition: str | None = None,
+    presets: str = "paper2010",
 ) -> Path:
-    """A synthetic stimulus of ``name`` whose torso breathes as ``as_condition`` (default:
-    ``condition``) says, written to ``path`` by the renderer's encoder."""
+    """A synthetic stimulus of ``name`` (of the preset set ``presets``) whose torso breathes as
+    ``as_condition`` (default: ``condition``) says, written to ``path`` by the renderer's encoder."""
     w, h = size
-    tl = curve.timeline(name, as_condition or condition, seconds=seconds, fps=fps)
+    tl = curve.timeline(name, as_condition or condition, seconds=seconds, fps=fps, presets=presets)
     n = round(tl.seconds * fps)
     with Encoder(path, w, h, fps) as enc:
         for i in range(n):

@@ -13,6 +13,7 @@ import tempfile
 from pathlib import Path
 
 from ..errors import RespiraError
+from ..library import DEFAULT_PRESETS
 from .synth import breath_sound, breathing, write_wav
 
 
@@ -20,12 +21,17 @@ class MuxError(RespiraError):
     """ffmpeg failed; the message carries the end of its output."""
 
 
-def add_audio(video: Path, state: str, condition: str, seconds: float, seed: int = 0) -> None:
-    """Mux the breath sounds of ``state`` (``condition``, ``seconds`` long) into ``video``."""
+def add_audio(
+    video: Path, state: str, condition: str, seconds: float, seed: int = 0, presets: str = DEFAULT_PRESETS
+) -> None:
+    """Mux the breath sounds of ``state`` (of the preset set ``presets``; ``condition``,
+    ``seconds`` long) into ``video``."""
     import imageio_ffmpeg
 
+    from ..timeline import resolve
+
     video = Path(video)
-    volume, _ = breathing(state, seconds, condition=condition)
+    volume, _ = breathing(resolve(state, presets)[2] or state, seconds, condition=condition)
     sound = breath_sound(volume, seed)
     with tempfile.TemporaryDirectory(prefix="respira-audio-") as tmp:
         wav = Path(tmp) / "breath.wav"

@@ -20,7 +20,17 @@ from pathlib import Path
 from .. import timeline as curve
 from ..circumplex import affect_at
 from ..errors import CommandError, PatternError, js_number
-from ..library import CONDITIONS, Affect, affects, gestures, neutral
+from ..library import (
+    CONDITIONS,
+    DEFAULT_PRESETS,
+    PRESET_SETS,
+    STATES,
+    Affect,
+    affects,
+    gestures,
+    neutral,
+    state,
+)
 from ..pattern import INFINITE, Layer, Pattern, load_pattern
 from .runner import CliError, command
 
@@ -60,6 +70,22 @@ def subject(name: str) -> str | Pattern:
 
 
 # ----- respira affects --------------------------------------------------------------------
+def presets_option(parser: argparse.ArgumentParser) -> None:
+    """``--presets NAME``: the preset set whose states are meant (default paper2010)."""
+    parser.add_argument(
+        "--presets",
+        choices=PRESET_SETS,
+        default=DEFAULT_PRESETS,
+        help="the preset set: paper2010 (the paper's, default) or respira2026 (spec/presets/)",
+    )
+
+
+def presets_subject(name: str, presets: str) -> str | Pattern | Affect:
+    """:func:`subject`, with a state name resolved in the preset set ``presets``."""
+    found = subject(name)
+    return state(found, presets) if isinstance(found, str) and found in STATES else found
+
+
 def _num(x: float, digits: int = 3) -> str:
     return js_number(round(x, digits))
 
@@ -92,8 +118,10 @@ def layer_row(layer: Layer) -> dict:
     }
 
 
-def affect_rows() -> list[dict]:
-    """neutral and the 14 states (paper order): layers, event, video length and face."""
+def affect_rows(presets: str = DEFAULT_PRESETS) -> list[dict]:
+    """neutral and the 14 states (paper order) of a preset set: layers, event, video length and
+    face (and, for a set other than paper2010, per state what its staging holds still and why
+    the set changes it)."""
     out = [
         {
             "state": "neutral",
@@ -104,8 +132,11 @@ def affect_rows() -> list[dict]:
             "face": None,
         }
     ]
-    for name, a in affects().items():
-        out.append(_affect_row(name, a))
+    for name, a in affects(presets).items():
+        row = _affect_row(name, a)
+        if presets != DEFAULT_PRESETS:
+            row.update(still=list(a.still), change=a.change)
+        out.append(row)
     return out
 
 
@@ -207,11 +238,21 @@ def affects_table(rows: list[dict]) -> str:
 
 
 def cmd_affects(args: argparse.Namespace) -> int:
-    rows = affect_rows()
+    rows = affect_rows(args.presets)
     if args.format == "json":
         sys.stdout.write(json.dumps(rows, indent=2) + "\n")
     else:
         sys.stdout.write(affects_table(rows))
+        changed = [r for r in rows if r.get("change")]
+        if changed:
+            sys.stdout.write(
+                f"\n{args.presets} changes from paper2010 (spec/presets/{args.presets}.json): "
+                + ", ".join(
+                    r["state"] + (" (still: " + ", ".join(r["still"]) + ")" if r["still"] else "")
+                    for r in changed
+                )
+                + "\n"
+            )
     return 0
 
 
@@ -245,10 +286,16 @@ def cmd_curve(args: argparse.Namespace) -> int:
         from ..timeline.spoken import read_utterance, spoken_timeline
 
         tl = spoken_timeline(
-            point or subject(args.state), read_utterance(args.speech), args.condition, args.seconds, args.fps
+            point or presets_subject(args.state, args.presets),
+            read_utterance(args.speech),
+            args.condition,
+            args.seconds,
+            args.fps,
         )
     else:
-        tl = curve.timeline(point or subject(args.state), args.condition, args.seconds, args.fps)
+        tl = curve.timeline(
+            point or subject(args.state), args.condition, args.seconds, args.fps, presets=args.presets
+        )
     if args.format == "json":
         sys.stdout.write(json.dumps(tl.to_json()) + "\n")
     else:
@@ -266,7 +313,9 @@ def cmd_plot(args: argparse.Namespace) -> int:
         raise CliError("give STATE… or --all or --figure1 (exactly one of them)")
     out = Path(args.output)
     if args.all:
-        paths = plot.plot_all(out, condition=args.condition, fps=args.fps, seconds=args.seconds)
+        paths = plot.plot_all(
+            out, condition=args.condition, fps=args.fps, seconds=args.seconds, presets=args.presets
+        )
         for p in paths:
             print(p)
         return 0
@@ -277,7 +326,10 @@ def cmd_plot(args: argparse.Namespace) -> int:
     if args.figure1:
         plot.plot_figure1(out)
     else:
-        timelines = [curve.timeline(subject(s), args.condition, args.seconds, args.fps) for s in args.states]
+        timelines = [
+            curve.timeline(subject(s), args.condition, args.seconds, args.fps, presets=args.presets)
+            for s in args.states
+        ]
         plot.plot_timelines(timelines, out, control=args.with_control)
     print(out)
     return 0
@@ -295,8 +347,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "parameters as loaded from spec/affects.json and spec/study.json.",
     )
     a.add_argument("--format", choices=("text", "json"), default="text")
+    presets_option(a)
 
     def sampling(q: argparse.ArgumentParser, fps: float) -> None:
+        presets_option(q)
         q.add_argument(
             "--seconds",
             type=float,

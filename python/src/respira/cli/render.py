@@ -19,6 +19,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..library import DEFAULT_PRESETS, PRESET_SETS
 from ..render.browser import GL
 from ..render.render import DEFAULT_FPS
 from ..render.render import DEFAULT_SIZE as _SIZE
@@ -39,6 +40,12 @@ def _common(p: argparse.ArgumentParser) -> None:
         help="render only the first S seconds (default: the study's whole length)",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the idle motion (default 0)")
+    p.add_argument(
+        "--presets",
+        choices=PRESET_SETS,
+        default=DEFAULT_PRESETS,
+        help="the preset set: paper2010 (the paper's, default) or respira2026 (spec/presets/)",
+    )
     p.add_argument(
         "--no-idle", dest="idle", action="store_false", help="no idle motion (not as in the study)"
     )
@@ -124,6 +131,13 @@ def register_study(ss: argparse._SubParsersAction) -> None:
     sv.add_argument("--states", default=None, help="only these states (comma-separated)")
     sv.add_argument("--plots", type=Path, default=None, help="write the measured signals as PNGs here")
     sv.add_argument("--json", action="store_true", help="print the results as JSON")
+    sv.add_argument(
+        "--presets",
+        choices=PRESET_SETS,
+        default=None,
+        help="the preset set the videos show (default: what the folder's manifest.json says, "
+        "else paper2010); one the manifest contradicts is an error",
+    )
 
 
 def _states(text: str | None) -> list[str] | None:
@@ -150,6 +164,7 @@ def _render(args) -> int:
         args.seconds,
         args.seed,
         args.idle,
+        args.presets,
     )
     job = job.checked()
     progress = ProgressLine(total_frames=job.frames)
@@ -158,7 +173,7 @@ def _render(args) -> int:
         if args.audio:  # issue 14: the breath sounds of the same stimulus, t = 0 at the first frame
             from ..audio.mux import add_audio
 
-            add_audio(job.path, job.state, job.condition, job.duration, args.seed)
+            add_audio(job.path, job.state, job.condition, job.duration, args.seed, job.presets)
     except KeyboardInterrupt:
         raise Interrupted("interrupted (unfinished videos were removed)") from None
     finally:
@@ -185,6 +200,7 @@ def _study_render(args) -> int:
             seconds=args.seconds,
             seed=args.seed,
             idle=args.idle,
+            presets=args.presets,
         )
     ]
     progress = ProgressLine(total_frames=sum(j.frames for j in jobs))
@@ -204,6 +220,7 @@ def _study_render(args) -> int:
             progress=progress,
             note=progress.note,
             model=args.model,
+            presets=args.presets,
         )
     except KeyboardInterrupt:
         raise Interrupted("interrupted (unfinished videos were removed)") from None
@@ -211,8 +228,8 @@ def _study_render(args) -> int:
         progress.finish()
     seconds = sum(v.job.duration for v in result.videos)
     print(
-        f"respira: {len(result.videos)} videos ({seconds:g} s of video, {result.frames} frames at "
-        f"{size[0]}x{size[1]}) in {result.elapsed:.1f} s → {result.folder}"
+        f"respira: {len(result.videos)} videos of {args.presets} ({seconds:g} s of video, "
+        f"{result.frames} frames at {size[0]}x{size[1]}) in {result.elapsed:.1f} s → {result.folder}"
         + ("; pairs/, contact-sheet.png, plots/" if args.extras else ""),
         file=sys.stderr,
     )
@@ -228,6 +245,7 @@ def _study_verify(args) -> int:
         allow_short=args.allow_short,
         states=states,
         progress=lambda name: print(f"measuring {name}…", file=sys.stderr),
+        presets=args.presets,
     )
     if args.plots:
         verify.plot_results(results, args.plots)

@@ -24,7 +24,7 @@ from matplotlib.lines import Line2D
 from ..breather import Breather
 from ..errors import js_number
 from ..events import INSPIRATION_ONSET, INSPIRATION_PEAK
-from ..library import STATES, gestures, neutral, state
+from ..library import DEFAULT_PRESETS, STATES, gestures, neutral, state
 from ..pattern import INFINITE, Layer, Pattern
 from ..timeline import stimulus
 
@@ -197,7 +197,8 @@ def _title(tl: stimulus.Timeline) -> str:
         return "neutral (quiet breathing: the control condition of every state)"
     video = f", {js_number(tl.duration)} s video" if tl.duration else ""
     event = f", event at {js_number(tl.event_time)} s" if tl.event_time is not None else ""
-    return f"{tl.name} ({tl.condition} condition{video}{event})"
+    presets = "" if tl.presets == DEFAULT_PRESETS or tl.duration is None else f", {tl.presets}"
+    return f"{tl.name} ({tl.condition} condition{presets}{video}{event})"
 
 
 def _paper(tl: stimulus.Timeline) -> str:
@@ -205,7 +206,10 @@ def _paper(tl: stimulus.Timeline) -> str:
         return ""
     if tl.condition == "control":
         return "control condition: neutral respiration, 15 breaths/min, 5–25 %."
-    return state(tl.name).paper
+    found = state(tl.name, tl.presets)
+    if found.change is not None:
+        return f"{tl.presets}: changed from the paper's (why: spec/presets/{tl.presets}.json)"
+    return found.paper
 
 
 def plot_timelines(
@@ -230,7 +234,7 @@ def plot_timelines(
     for i, tl in enumerate(timelines):
         color = f"C{i % 10}"
         if control and tl.condition == "expressive" and tl.name != "neutral" and tl.duration is not None:
-            ctl = stimulus.timeline(tl.name, "control", tl.seconds, tl.fps)
+            ctl = stimulus.timeline(tl.name, "control", tl.seconds, tl.fps, presets=tl.presets)
             ax.plot(ctl.t, ctl.volume * 100.0, zorder=2, **CONTROL_STYLE)
             drawn_control = True
         _draw(ax, tl, color, _label(tl), names=single)
@@ -268,17 +272,20 @@ def plot_all(
     condition: str = "expressive",
     fps: float = stimulus.PLOT_FPS,
     seconds: float | None = None,
+    presets: str = DEFAULT_PRESETS,
 ) -> list[Path]:
-    """``<name>.png`` for neutral and each of the 14 states (with the control curve for
-    reference), then ``all.png``: small multiples on a common time axis, the part after each
-    video's end shaded. Returns the 16 paths written."""
+    """``<name>.png`` for neutral and each of the 14 states of a preset set (with the control
+    curve for reference), then ``all.png``: small multiples on a common time axis, the part
+    after each video's end shaded. Returns the 16 paths written."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     written = []
     for name in NAMES:
-        tl = stimulus.timeline(name, condition, seconds, fps)
+        tl = stimulus.timeline(name, condition, seconds, fps, presets=presets)
         written.append(plot_timelines([tl], folder / f"{name}.png", control=condition == "expressive"))
-    written.append(plot_grid(folder / "all.png", condition=condition, fps=fps, seconds=seconds))
+    written.append(
+        plot_grid(folder / "all.png", condition=condition, fps=fps, seconds=seconds, presets=presets)
+    )
     return written
 
 
@@ -288,18 +295,20 @@ def plot_grid(
     condition: str = "expressive",
     fps: float = stimulus.PLOT_FPS,
     seconds: float | None = None,
+    presets: str = DEFAULT_PRESETS,
 ) -> Path:
-    """The 15 patterns as small multiples (5 rows × 3 columns), one time axis for all."""
-    durations = [stimulus.timeline(n, condition, seconds, 1.0).seconds for n in NAMES]
+    """The 15 patterns (of a preset set) as small multiples (5 rows × 3 columns), one time axis
+    for all."""
+    durations = [stimulus.timeline(n, condition, seconds, 1.0, presets=presets).seconds for n in NAMES]
     span = seconds if seconds is not None else max(durations)
-    timelines = [stimulus.timeline(n, condition, span, fps) for n in NAMES]
+    timelines = [stimulus.timeline(n, condition, span, fps, presets=presets) for n in NAMES]
     fig = _figure(ALL_SIZE)
     axes = fig.subplots(5, 3, sharex=True, sharey=True)
     ylim = _ylim(timelines)
     for ax, tl, video in zip(axes.flat, timelines, durations, strict=True):
         _style(ax, span, ylim)
         if condition == "expressive" and tl.name != "neutral":
-            ctl = stimulus.timeline(tl.name, "control", span, fps)
+            ctl = stimulus.timeline(tl.name, "control", span, fps, presets=tl.presets)
             ax.plot(ctl.t, ctl.volume * 100.0, zorder=2, **{**CONTROL_STYLE, "lw": 1.0})
         _draw(ax, tl, "C0", tl.name, lw=1.6, marker_size=4.0)
         if tl.duration is not None and video < span:

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..errors import UnknownNameError
-from ..library import CONDITIONS, STATES, state
+from ..library import CONDITIONS, DEFAULT_PRESETS, STATES, check_presets, state
 from .browser import Browser, check_gl
 from .capture import Capture, Progress, RenderPage, Staged
 from .encode import Encoder, check_space, estimate_bytes, prepare_output
@@ -111,7 +111,8 @@ class Job:
 
     seconds: render only the first ``seconds`` of the stimulus (default: all of it, the
     study's length). seed: the seed of the idle motion; each state's two videos share theirs
-    (:func:`idle_seed`), other states' differ. idle: idle motion on.
+    (:func:`idle_seed`), other states' differ. idle: idle motion on. presets: the preset set
+    whose pattern and stimulus the page stages (:data:`respira.library.PRESET_SETS`).
     """
 
     state: str
@@ -122,13 +123,18 @@ class Job:
     seconds: float | None = None
     seed: int = 0
     idle: bool = True
+    presets: str = DEFAULT_PRESETS
 
     def checked(self) -> Job:
         check_state(self.state)
         check_condition(self.condition)
+        try:
+            check_presets(self.presets)
+        except UnknownNameError as error:
+            raise RenderError(str(error)) from None
         size = parse_size(self.size)
         fps = check_fps(self.fps)
-        duration = state(self.state).duration
+        duration = state(self.state, self.presets).duration
         seconds = self.seconds
         if seconds is not None:
             if (
@@ -160,7 +166,7 @@ class Job:
     @property
     def duration(self) -> float:
         """Seconds of video this job makes."""
-        return self.seconds if self.seconds is not None else state(self.state).duration
+        return self.seconds if self.seconds is not None else state(self.state, self.presets).duration
 
     @property
     def frames(self) -> int:
@@ -176,6 +182,7 @@ class Job:
             "fps": self.fps,
             "seed": idle_seed(self.state, self.seed),
             "idle": self.idle,
+            **({} if self.presets == DEFAULT_PRESETS else {"presets": self.presets}),
         }
 
 

@@ -30,7 +30,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import timeline
-from ..library import STATES, state
+from ..errors import UnknownNameError
+from ..library import DEFAULT_PRESETS, STATES, check_presets, state
 from .encode import CRF, X264, check_space, estimate_bytes, partial_path, run_ffmpeg
 from .errors import RenderError
 from .render import (
@@ -83,17 +84,30 @@ def study_jobs(
     seconds: float | None = None,
     seed: int = 0,
     idle: bool = True,
+    presets: str = DEFAULT_PRESETS,
 ) -> list[Job]:
-    """The study's videos as jobs, longest first (so that parallel pages finish together)."""
+    """The study's videos (of the preset set ``presets``) as jobs, longest first (so that
+    parallel pages finish together)."""
     names = list(states) if states else list(STATES)
     for n in names:
         check_state(n)
     jobs = []
     for n in names:
-        length = state(n).duration if seconds is None else min(seconds, state(n).duration)
+        full = state(n, presets).duration
+        length = full if seconds is None else min(seconds, full)
         for c in CONDITIONS:
             jobs.append(
-                Job(n, c, out / video_name(n, c), size, fps, None if seconds is None else length, seed, idle)
+                Job(
+                    n,
+                    c,
+                    out / video_name(n, c),
+                    size,
+                    fps,
+                    None if seconds is None else length,
+                    seed,
+                    idle,
+                    presets,
+                )
             )
     order = sorted(range(len(jobs)), key=lambda i: (-jobs[i].duration, i))
     return [jobs[i] for i in order]
@@ -116,14 +130,22 @@ def render_study(
     progress: Callable[[RenderEvent], None] | None = None,
     note: Callable[[str], None] | None = None,
     model: str | os.PathLike | None = None,
+    presets: str = DEFAULT_PRESETS,
 ) -> StudyResult:
     """Render the study's stimuli into ``out`` (see the module's documentation). model: the
-    character to stage instead of the default (a .glb/.vrm with breathing targets)."""
+    character to stage instead of the default (a .glb/.vrm with breathing targets). presets:
+    the preset set (:data:`respira.library.PRESET_SETS`); the manifest records it."""
     t0 = time.perf_counter()
     out = Path(out)
+    try:
+        check_presets(presets)
+    except UnknownNameError as error:
+        raise RenderError(str(error)) from None
     jobs = [
         j.checked()
-        for j in study_jobs(out, size=size, fps=fps, states=states, seconds=seconds, seed=seed, idle=idle)
+        for j in study_jobs(
+            out, size=size, fps=fps, states=states, seconds=seconds, seed=seed, idle=idle, presets=presets
+        )
     ]
     w, h = jobs[0].size
     # the videos, the pairs (twice the width) and some room for the rest
@@ -145,6 +167,7 @@ def render_study(
         fps=jobs[0].fps,
         seed=seed,
         idle=idle,
+        presets=presets,
         browser=browser,
         webgl=webgl,
         model=model_fact,
@@ -161,8 +184,8 @@ def render_study(
                     by_key[n, "control"].path, by_key[n, "expressive"].path, out / "pairs" / f"{n}.mp4", n
                 )
             )
-        sheet = contact_sheet(out, names, out / "contact-sheet.png")
-        plots = volume_plots(names, out / "plots", seconds=seconds)
+        sheet = contact_sheet(out, names, out / "contact-sheet.png", presets)
+        plots = volume_plots(names, out / "plots", seconds=seconds, presets=presets)
     return StudyResult(out, videos, pairs, sheet, plots, time.perf_counter() - t0)
 
 
@@ -288,17 +311,24 @@ def frame_at(video: Path, t: float) -> np.ndarray:
     return np.frombuffer(data, np.uint8).reshape(h, w, 3)
 
 
-def most_different_time(name: str, fps: float, seconds: float) -> float:
+def most_different_time(name: str, fps: float, seconds: float, presets: str = DEFAULT_PRESETS) -> float:
     """The frame time where the expressive and control volumes differ most."""
     n = max(1, round(seconds * fps))
-    e = timeline.timeline(name, "expressive", seconds=max((n - 1) / fps, 1 / fps), fps=fps)
-    c = timeline.timeline(name, "control", seconds=max((n - 1) / fps, 1 / fps), fps=fps)
+    span = max((n - 1) / fps, 1 / fps)
+    e = timeline.timeline(name, "expressive", seconds=span, fps=fps, presets=presets)
+    c = timeline.timeline(name, "control", seconds=span, fps=fps, presets=presets)
     m = min(n, len(e.volume), len(c.volume))
     i = int(np.argmax(np.abs(e.volume[:m] - c.volume[:m])))
     return i / fps
 
 
-def alone_plot(folder: Path, name: str, size: tuple[int, int], regions: dict | None = None):
+def alone_plot(
+    folder: Path,
+    name: str,
+    size: tuple[int, int],
+    regions: dict | None = None,
+    presets: str = DEFAULT_PRESETS,
+):
     """A tile (PIL image of ``size``): each video's main motion measured alone (the single-video
     measure of ``study verify``: its chest region's first principal component, nothing
     subtracted, fitted to the expected volume) over the expected volume, with the breathing's
@@ -318,7 +348,7 @@ def alone_plot(folder: Path, name: str, size: tuple[int, int], regions: dict | N
     for cond, color in (("control", "C0"), ("expressive", "C1")):
         file = video_name(name, cond)
         info, frames = verify.read_video(folder / file)
-        ex = verify.expected(name, cond, info.frames / info.fps, info.fps)
+        ex = verify.expected(name, cond, info.frames / info.fps, info.fps, presets)
         one = verify.single_video(verify.prepare(frames), info, ex, ex.weights, regions.get(file))
         n = min(len(one.main), len(ex.t))
         ax.plot(ex.t[:n], ex.volume[:n] * 100, color=color, lw=0.8, ls="--", alpha=0.7)
@@ -334,18 +364,23 @@ def alone_plot(folder: Path, name: str, size: tuple[int, int], regions: dict | N
     return Image.fromarray(rgba[..., :3].copy()).resize((w, h))
 
 
-def contact_sheet(folder: Path, names: Sequence[str], path: Path) -> Path:
+def contact_sheet(folder: Path, names: Sequence[str], path: Path, presets: str | None = None) -> Path:
     """Per state: control, expressive (at their most different moment), their difference, and
-    each video's main motion measured alone (:func:`alone_plot`)."""
+    each video's main motion measured alone (:func:`alone_plot`). presets: the folder's preset
+    set (default: what its manifest.json says)."""
     from PIL import Image, ImageDraw, ImageFont
 
+    from . import verify
+
+    if presets is None:
+        presets = verify.folder_presets(folder)
     font = ImageFont.truetype(str(font_path()), 15)
     small = ImageFont.truetype(str(font_path()), 12)
     tiles = []
     for n in names:
         ctl, exp = folder / video_name(n, "control"), folder / video_name(n, "expressive")
         meta_fps, seconds = _fps_seconds(exp)
-        t = most_different_time(n, meta_fps, seconds)
+        t = most_different_time(n, meta_fps, seconds, presets)
         a, b = frame_at(ctl, t), frame_at(exp, t)
         diff = np.abs(b.astype(np.float32) - a.astype(np.float32)).mean(axis=2) * DIFF_GAIN
         d = np.clip(diff, 0, 255).astype(np.uint8)
@@ -362,21 +397,19 @@ def contact_sheet(folder: Path, names: Sequence[str], path: Path) -> Path:
     draw = ImageDraw.Draw(sheet)
     draw.text(
         (16, 10),
-        f"Respira stimuli: control | expressive | difference ×{DIFF_GAIN:g} (the breathing "
+        f"Respira stimuli ({presets}): control | expressive | difference ×{DIFF_GAIN:g} (the breathing "
         "alone), at the moment the two volumes differ most | each video alone: its main motion "
         "(solid) over its volume (dashed)",
         font=font,
         fill=(235, 235, 235),
     )
-    from . import verify
-
     regions = verify.chest_regions(folder)  # once for the sheet, not once per state
     for k, (n, t, imgs) in enumerate(tiles):
         r, c = divmod(k, cols)
         x0 = 16 + c * (block_w + 16)
         y0 = 40 + r * (th + label_h + gap)
         draw.text((x0, y0 + 2), f"{n}  (t = {t:.2f} s)", font=font, fill=(255, 255, 255))
-        imgs = [*imgs, alone_plot(folder, n, (tw, th), regions)]
+        imgs = [*imgs, alone_plot(folder, n, (tw, th), regions, presets)]
         for j, img in enumerate(imgs):
             x = x0 + j * (tw + gap)
             sheet.paste(img.resize((tw, th), Image.LANCZOS), (x, y0 + label_h))
@@ -403,14 +436,16 @@ def _fps_seconds(video: Path) -> tuple[float, float]:
 
 
 # ----- plots --------------------------------------------------------------------------------
-def volume_plots(names: Sequence[str], folder: Path, seconds: float | None = None) -> list[Path]:
+def volume_plots(
+    names: Sequence[str], folder: Path, seconds: float | None = None, presets: str = DEFAULT_PRESETS
+) -> list[Path]:
     """``<state>.png``: the expressive volume over time with the control's (``respira.plot``)."""
     from ..plot import plot_timelines
 
     folder.mkdir(parents=True, exist_ok=True)
     out = []
     for n in names:
-        length = None if seconds is None else min(seconds, state(n).duration)
-        tl = timeline.timeline(n, "expressive", length, timeline.PLOT_FPS)
+        length = None if seconds is None else min(seconds, state(n, presets).duration)
+        tl = timeline.timeline(n, "expressive", length, timeline.PLOT_FPS, presets=presets)
         out.append(plot_timelines([tl], folder / f"{n}.png", control=True))
     return out

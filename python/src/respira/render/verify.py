@@ -48,8 +48,9 @@ import numpy as np
 from scipy import ndimage, signal
 
 from .. import timeline
+from ..errors import UnknownNameError
 from ..events import INSPIRATION_ONSET, INSPIRATION_PEAK
-from ..library import CONDITIONS, STATES, state
+from ..library import CONDITIONS, DEFAULT_PRESETS, STATES, check_presets, state
 from ..pattern import INFINITE
 from .encode import ffmpeg_exe
 from .errors import RenderError
@@ -101,18 +102,22 @@ class Expected:
     share: float | None
     suspensions: list[tuple[float, float]]
     weights: np.ndarray | None = None  # the morph weights (breathChest, breathBelly) per frame
+    presets: str = DEFAULT_PRESETS  # the preset set the stimulus comes from
 
     @property
     def range(self) -> float:
         return spread(self.volume)
 
 
-def expected(name: str, condition: str, seconds: float, fps: float) -> Expected:
+def expected(
+    name: str, condition: str, seconds: float, fps: float, presets: str = DEFAULT_PRESETS
+) -> Expected:
     frames = max(1, round(seconds * fps))
     seconds = frames / fps
-    tl = timeline.timeline(name, condition, seconds=(frames - 1) / fps if frames > 1 else 1 / fps, fps=fps)
+    span = (frames - 1) / fps if frames > 1 else 1 / fps
+    tl = timeline.timeline(name, condition, seconds=span, fps=fps, presets=presets)
     t, volume = tl.t[:frames], tl.volume[:frames]
-    fine = timeline.timeline(name, condition, seconds=seconds, fps=200.0)
+    fine = timeline.timeline(name, condition, seconds=seconds, fps=200.0, presets=presets)
     suspensions = runs(fine.t, np.abs(np.diff(fine.volume, append=fine.volume[-1])) < 1e-9, MIN_SUSPENSION)
     steady_start = steady_layer = rate = share = None
     changes = tl.changes()
@@ -122,7 +127,7 @@ def expected(name: str, condition: str, seconds: float, fps: float) -> Expected:
     if last is not None and layer is not None and layer.repeat == INFINITE and layer.cycle.kind != "hold":
         steady_start, steady_layer = last.time, last.layer
         longer = timeline.timeline(
-            name, condition, seconds=min(timeline.MAX_SECONDS, seconds + 60.0), fps=fps
+            name, condition, seconds=min(timeline.MAX_SECONDS, seconds + 60.0), fps=fps, presets=presets
         )
         onsets = [
             e.time
@@ -153,6 +158,7 @@ def expected(name: str, condition: str, seconds: float, fps: float) -> Expected:
         share,
         suspensions,
         weights,
+        presets,
     )
 
 
@@ -282,6 +288,24 @@ def region_slices(shape: tuple[int, int], region: Region | None) -> tuple[slice,
     rows = slice(int(y0 * h), max(int(y0 * h) + 1, int(math.ceil(y1 * h))))
     cols = slice(int(x0 * w), max(int(x0 * w) + 1, int(math.ceil(x1 * w))))
     return rows, cols
+
+
+def folder_presets(folder: Path) -> str:
+    """The preset set of a rendered folder: its ``manifest.json``'s ``presets`` (paper2010 when
+    the manifest has none, or there is no manifest). A manifest that cannot be read, or names
+    no known set, is an error that names it."""
+    path = Path(folder) / "manifest.json"
+    if not path.is_file():
+        return DEFAULT_PRESETS
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise RenderError(f"{path}: not a readable manifest ({error})") from None
+    found = doc.get("presets", DEFAULT_PRESETS) if isinstance(doc, dict) else None
+    try:
+        return check_presets(found)
+    except UnknownNameError as error:
+        raise RenderError(f"{path}: {error}") from None
 
 
 def chest_regions(folder: Path) -> dict[str, Region]:
@@ -830,6 +854,7 @@ class Result:
             "file": self.path.name,
             "state": self.state,
             "condition": self.condition,
+            "presets": self.expect.presets,
             "ok": self.ok,
             "seconds": self.seconds,
             "fps": self.info.fps,
@@ -873,12 +898,14 @@ def verify_state(
     allow_short: bool = False,
     borrow=None,
     regions: dict[str, Region] | None = None,
+    presets: str = DEFAULT_PRESETS,
 ) -> list[Result]:
     """Measure and check the videos (one or both conditions) of one state.
 
     borrow: ``borrow(shape)`` gives another state's pair pattern for frames of that shape (or
     None), used when this state has no pair of its own. regions: per file name, the chest
-    region each video is measured alone on (:func:`chest_regions`).
+    region each video is measured alone on (:func:`chest_regions`). presets: the preset set
+    the videos show.
     """
     infos, prepared = {}, {}
     for cond in CONDITIONS:
@@ -912,7 +939,7 @@ def verify_state(
             b = np.concatenate([v - v.mean() for v in signals.values()])
         if np.std(a) > 0 and np.std(b) > 0 and np.corrcoef(a, b)[0, 1] < 0:
             signals = {c: -v for c, v in signals.items()}
-    expects = {c: expected(name, c, infos[c].frames / infos[c].fps, infos[c].fps) for c in infos}
+    expects = {c: expected(name, c, infos[c].frames / infos[c].fps, infos[c].fps, presets) for c in infos}
     # calibration to volume units: by the control (5–25 %) when there is one
     scale = None
     if "control" in signals and spread(signals["control"]) > 0:
@@ -968,7 +995,7 @@ def _judge(
     allow_short: bool,
 ) -> Result:
     checks: list[Check] = []
-    stim = state(name)
+    stim = state(name, ex.presets)
     n = min(len(vol), len(ex.t))
     t, vol, want = ex.t[:n], vol[:n], ex.volume[:n]
     seconds = info.frames / info.fps if info.fps else 0.0
@@ -1094,13 +1121,31 @@ def _judge(
 
 
 def verify_folder(
-    folder: str | Path, *, allow_short: bool = False, states: list[str] | None = None, progress=None
+    folder: str | Path,
+    *,
+    allow_short: bool = False,
+    states: list[str] | None = None,
+    progress=None,
+    presets: str | None = None,
 ) -> list[Result]:
     """Verify every ``<state>_<condition>.mp4`` in ``folder``; :class:`RenderError` if none.
 
-    States whose two videos do not differ (or that lack one) are measured last, with the
-    breathing pattern of another state's pair (of the same frame size) when there is one.
+    presets: the preset set the videos show; default the manifest's (:func:`folder_presets`);
+    a set that is not the manifest's is an error. States whose two videos do not differ (or
+    that lack one) are measured last, with the breathing pattern of another state's pair (of
+    the same frame size) when there is one.
     """
+    recorded = folder_presets(Path(folder))
+    if presets is not None:
+        try:
+            check_presets(presets)
+        except UnknownNameError as error:
+            raise RenderError(str(error)) from None
+        if (Path(folder) / "manifest.json").is_file() and presets != recorded:
+            raise RenderError(
+                f"{folder}: its manifest.json says the videos show the {recorded} presets, not {presets}"
+            )
+    presets = presets or recorded
     videos = find_videos(Path(folder))
     regions = chest_regions(Path(folder))
     if states:
@@ -1113,7 +1158,7 @@ def verify_folder(
     for name, paths in videos.items():
         if progress:
             progress(name)
-        rs = verify_state(name, paths, allow_short=allow_short, regions=regions)
+        rs = verify_state(name, paths, allow_short=allow_short, regions=regions, presets=presets)
         if rs and rs[0].pattern_source == "pair":
             for r in rs:
                 patterns.setdefault(r.work_shape, r.raw_pattern)
@@ -1122,7 +1167,12 @@ def verify_folder(
             later.append(name)
     for name in later:
         results[name] = verify_state(
-            name, videos[name], allow_short=allow_short, borrow=patterns.get, regions=regions
+            name,
+            videos[name],
+            allow_short=allow_short,
+            borrow=patterns.get,
+            regions=regions,
+            presets=presets,
         )
     return [r for name in videos for r in results[name]]
 

@@ -72,7 +72,8 @@ class Timeline:
     target (``breathChest``, ``breathBelly``), each in [0, 1]; balance: thoracic share ∈ [0, 1].
     events: every breather event with t ≤ seconds, in time order.
     pattern: the pattern played from t = 0; event: the pattern switched to at event_time (None
-    in the control condition and for states without an event).
+    in the control condition and for states without an event). presets: the preset set the
+    state's stimulus comes from.
     """
 
     name: str
@@ -88,6 +89,7 @@ class Timeline:
     events: list[Event] = field(default_factory=list)
     pattern: Pattern | None = None
     event: Pattern | None = None
+    presets: str = DEFAULT_PRESETS
 
     def __len__(self) -> int:
         return len(self.t)
@@ -198,7 +200,9 @@ def timeline(
     event = stim.event if stim and condition == "expressive" else None
     if condition == "control":
         pattern = neutral()
-    return _sample(name, condition, pattern, event, event_time, duration, seconds, fps, seed, balance)
+    tl = _sample(name, condition, pattern, event, event_time, duration, seconds, fps, seed, balance)
+    tl.presets = stim.presets if stim else presets
+    return tl
 
 
 Moment = tuple[float, Callable[[Breather], None]]  # at this time, do this to the breather
