@@ -18,12 +18,13 @@ import { ModelDrop } from "./drop.js";
 import { InfoBox } from "./info.js";
 import { layout as viewLayout } from "./layout.js";
 import { Messages } from "./messages.js";
-import { readLiveUrl, type Checked } from "./options.js";
+import { checkPresets, readLiveUrl, type Checked } from "./options.js";
 import { BLEND_SECONDS } from "./pad.js";
 import { Panel } from "./panel.js";
 import { Plot } from "./plot.js";
 import { Stage3D } from "./scene.js";
 import { defaultSettings, type Settings } from "./settings.js";
+import { DEFAULT_PRESETS, usePresets } from "./presets.js";
 import { Performance } from "./staging.js";
 import { FrameStats, bench, timingText } from "./stats.js";
 import { installViewerApi, type RespiraViewer } from "./viewer-api.js";
@@ -103,9 +104,14 @@ export function startLive(canvas: HTMLCanvasElement): RespiraViewer {
     blend: (v, a) => guard("blend", () => perf.command((b) => b.blendTo(affectAt(v, a), BLEND_SECONDS))),
   });
 
-  /** Stage the chosen stimulus from t = 0 (and name it in the URL once one was chosen). */
+  /** Stage the chosen stimulus from t = 0 in the chosen preset set (and name it in the URL once one was chosen). */
   function restage(): void {
-    perf = new Performance(settings.state, settings.condition, { seed: settings.seed, idle: settings.idle });
+    usePresets(settings.presets); // the runtime's library too: the panel's gestures and states
+    perf = new Performance(settings.state, settings.condition, {
+      seed: settings.seed,
+      idle: settings.idle,
+      presets: settings.presets,
+    });
     plot.reset();
     panel.event(perf.stimulus.eventTime !== null ? perf.stimulus.name : null);
     info.stimulus(perf);
@@ -114,6 +120,11 @@ export function startLive(canvas: HTMLCanvasElement): RespiraViewer {
       const url = new URL(location.href);
       url.searchParams.set("state", settings.state);
       url.searchParams.set("condition", settings.condition);
+      history.replaceState(null, "", url);
+    }
+    if (params.has("presets") || settings.presets !== DEFAULT_PRESETS) {
+      const url = new URL(location.href);
+      url.searchParams.set("presets", settings.presets);
       history.replaceState(null, "", url);
     }
   }
@@ -164,6 +175,7 @@ export function startLive(canvas: HTMLCanvasElement): RespiraViewer {
   /** The stimulus' parameters: read before it is staged. */
   function settingsFromUrl(): void {
     accept(url.mode);
+    settings.presets = accept(url.presets) ?? settings.presets;
     settings.state = accept(url.state) ?? settings.state;
     settings.condition = accept(url.condition) ?? settings.condition;
     settings.idle = accept(url.idle) ?? settings.idle;
@@ -289,9 +301,12 @@ export function startLive(canvas: HTMLCanvasElement): RespiraViewer {
     stage: stage3d,
     character: () => character,
     performance: () => perf,
-    setState: (state, condition) => {
+    setState: (state, condition, presets) => {
+      const checked = presets === undefined ? null : checkPresets(presets);
+      if (checked && !checked.ok) throw new Error(`setState: ${checked.message}`);
       settings.state = state;
       if (condition) settings.condition = condition;
+      if (checked) settings.presets = checked.value;
       panel.refresh();
       restage();
     },

@@ -14,11 +14,19 @@
  * `mode` (render | live), `state` (neutral or one of the 14), `condition` (expressive | control),
  * `model` (a URL), `idle` (1 | 0), `seed` (uint32), `rate` (breaths/min), `depth` (`low,high`),
  * `balance` (0–1), `plot` (1 | 0), `stats` (1: show frame timing), `connect` (a ws:// URL of
- * `respira serve`) with `id` (the character it drives; connect.ts).
+ * `respira serve`) with `id` (the character it drives; connect.ts), `presets` (paper2010 |
+ * respira2026: the preset set).
  */
 
 import { checkConnect, type ConnectTarget } from "./connect.js";
-import { CHOICES, CONDITIONS, type Condition } from "./presets.js";
+import {
+  CHOICES,
+  CONDITIONS,
+  DEFAULT_PRESETS,
+  PRESET_SETS,
+  type Condition,
+  type PresetSet,
+} from "./presets.js";
 
 /** A checked option: its value, or the message saying what is wrong with it. */
 export type Checked<T> =
@@ -61,6 +69,13 @@ export function checkCondition(value: unknown, shown: string = show(value)): Che
   if (typeof value === "string" && (CONDITIONS as readonly string[]).includes(value))
     return ok(value as Condition);
   return refuse("condition", shown, `is not one of ${CONDITIONS.join(", ")}`);
+}
+
+/** One of the preset sets (paper2010, respira2026). */
+export function checkPresets(value: unknown, shown: string = show(value)): Checked<PresetSet> {
+  if (typeof value === "string" && (PRESET_SETS as readonly string[]).includes(value))
+    return ok(value as PresetSet);
+  return refuse("presets", shown, `is not one of ${PRESET_SETS.join(", ")}`);
 }
 
 /** An integer in [0, 2³² − 1] (idle motion's seed). */
@@ -117,6 +132,8 @@ export interface StageSettings {
   idle: boolean;
   /** The model's URL, or null: the default avatar. */
   model: string | null;
+  /** The preset set (default paper2010). */
+  presets: PresetSet;
 }
 
 /** The options `stage()` knows. */
@@ -129,6 +146,7 @@ export const STAGE_OPTIONS = Object.freeze([
   "seed",
   "idle",
   "model",
+  "presets",
 ]);
 
 /** `stage()`'s options: the first problem found (unknown options first, then in the order above). */
@@ -157,6 +175,8 @@ export function checkStageOptions(options: unknown): Checked<StageSettings> {
   if (!idle.ok) return idle;
   const model = checkModel(r.model);
   if (!model.ok) return model;
+  const presets = checkPresets(r.presets ?? DEFAULT_PRESETS);
+  if (!presets.ok) return presets;
   return ok({
     state: state.value,
     condition: condition.value,
@@ -166,6 +186,7 @@ export function checkStageOptions(options: unknown): Checked<StageSettings> {
     seed: seed.value,
     idle: idle.value,
     model: model.value,
+    presets: presets.value,
   });
 }
 
@@ -218,6 +239,11 @@ export function urlCondition(text: string): Checked<Condition> {
   return checkCondition(text);
 }
 
+/** `presets`: the render mode's rule, on the text. */
+export function urlPresets(text: string): Checked<PresetSet> {
+  return checkPresets(text);
+}
+
 /** `seed`: the text as a number (`Number()`: `7`, `1e3`, `0x10`), then the render mode's rule. */
 export function urlSeed(text: string): Checked<number> {
   return checkSeed(Number(text), show(text));
@@ -262,6 +288,8 @@ export interface LiveUrl {
   model: string | null;
   /** `connect` and `id`: the breathing comes from `respira serve` (connect.ts). */
   connect: Checked<ConnectTarget> | null;
+  /** `presets`: the preset set the stimuli come from. */
+  presets: Checked<PresetSet> | null;
 }
 
 /** Read the live viewer's URL parameters (`location.search`). */
@@ -283,5 +311,6 @@ export function readLiveUrl(params: URLSearchParams): LiveUrl {
     balance: read("balance", (t) => urlNumber("balance", t)),
     model: params.get("model") || null,
     connect: read("connect", (t) => checkConnect(t, params.get("id"))),
+    presets: read("presets", urlPresets),
   };
 }

@@ -9,13 +9,13 @@ import { AT_CYCLE_END, IMMEDIATE } from "respira";
 import { layerChoices } from "./commands.js";
 import { AffectPad } from "./pad.js";
 import { PANEL_WIDTH } from "./layout.js";
-import { CHOICES, CONDITIONS } from "./presets.js";
+import { CHOICES, CONDITIONS, PRESET_SETS } from "./presets.js";
 import { KINDS, type Kind, type Settings } from "./settings.js";
 import type { Performance } from "./staging.js";
 
 /** What the panel's controls do (the values are in the settings by then). */
 export interface PanelActions {
-  /** The state or the condition changed, or "restart": stage the stimulus again at t = 0. */
+  /** The preset set, the state or the condition changed, or "restart": stage the stimulus again at t = 0. */
   restage(): void;
   replayEvent(): void;
   idle(on: boolean): void;
@@ -58,6 +58,10 @@ export class Panel {
     };
 
     const fStim = gui.addFolder("Stimulus (the study)");
+    fStim
+      .add(settings, "presets", [...PRESET_SETS])
+      .name("preset set")
+      .onChange(() => actions.restage());
     fStim
       .add(settings, "state", [...CHOICES])
       .name("state")

@@ -4,7 +4,7 @@
  *
  *     await respiraRender.ready;
  *     const {duration, eventTime, frames} = await respiraRender.stage({state: "panic",
- *         condition: "expressive", width: 640, height: 480, fps: 30, seed: 0});
+ *         condition: "expressive", width: 640, height: 480, fps: 30, seed: 0, presets: "paper2010"});
  *     for (let i = 0; i < frames; i++) { await respiraRender.seek(i / 30); await respiraRender.frame(); … }
  *
  * `seek(t)` simulates from 0 in steps of 1/fps (each step ends on k/fps exactly; a target off
@@ -16,7 +16,8 @@
 import { FaceDriver, AVATAR_URL, loadUrl, type Character } from "./character.js";
 import { CpuDeform } from "./cpu-deform.js";
 import { checkFrameOptions, checkStageOptions, checkTime, type StageSettings } from "./options.js";
-import { FACE_UNITS } from "./presets.js";
+import { FACE_UNITS, usePresets, type PresetSet } from "./presets.js";
+import type { Role } from "./rig.js";
 import { Stage3D } from "./scene.js";
 import { Performance } from "./staging.js";
 
@@ -29,6 +30,8 @@ export interface StageOptions {
   seed?: number;
   idle?: boolean;
   model?: string;
+  /** The preset set (paper2010, the default, or respira2026). */
+  presets?: PresetSet;
 }
 
 export interface Staged {
@@ -38,6 +41,8 @@ export interface Staged {
   /** The chest region at rest ([left, top, right, bottom], fractions of the canvas):
    * Stage3D.chestRegion; what `respira study verify` measures each video alone on. */
   chestRegion: [number, number, number, number] | null;
+  /** The preset set staged. */
+  presets: PresetSet;
 }
 
 /**
@@ -56,7 +61,19 @@ export interface RespiraRender {
   stage(options: StageOptions): Promise<Staged>;
   seek(t: number): Promise<void>;
   frame(options?: FrameOptions): Promise<Uint8Array | void>;
-  state(): { time: number; volume: number; weights: Record<string, number> };
+  state(): RenderState;
+}
+
+/**
+ * `state()`: for debugging and tests. `joints`: the rotations (radians, model space, [x, y, z])
+ * written into each joint now — idle motion plus the startle's pull and laughter's nods — and the
+ * finger curls; `{}` before a stage.
+ */
+export interface RenderState {
+  time: number;
+  volume: number;
+  weights: Record<string, number>;
+  joints: Partial<Record<Role | "fingersL" | "fingersR", number[] | number>>;
 }
 
 declare global {
@@ -129,7 +146,7 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
 
   function restart(): void {
     const o = options as NonNullable<typeof options>;
-    perf = new Performance(o.state, o.condition, { seed: o.seed, idle: o.idle });
+    perf = new Performance(o.state, o.condition, { seed: o.seed, idle: o.idle, presets: o.presets });
     step = 0;
   }
 
@@ -158,6 +175,7 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
         if (!deforms.has(c)) deforms.set(c, CpuDeform.bake(c.root));
         driver = new FaceDriver(c);
         options = o;
+        usePresets(o.presets); // the runtime's library too (gestures by name)
         c.rig.reset();
         stage3d.setSize(o.width, o.height, 1);
         canvas.style.width = `${o.width}px`;
@@ -171,6 +189,7 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
           eventTime: p.stimulus.eventTime,
           frames: Math.round(p.stimulus.duration * o.fps),
           chestRegion,
+          presets: p.presets,
         };
       }),
     seek: (raw) =>
@@ -209,13 +228,16 @@ export function startRenderMode(canvas: HTMLCanvasElement): RespiraRender {
         return undefined;
       }),
     state: () => {
-      if (!perf) return { time: 0, volume: 0, weights: {} };
+      if (!perf) return { time: 0, volume: 0, weights: {}, joints: {} };
       const weights: Record<string, number> = { ...perf.breather.weights() };
       const f = perf.face(character?.presets ?? {});
       FACE_UNITS.forEach((u, i) => {
         if (f.units[i] > 0) weights[u] = f.units[i];
       });
-      return { time: perf.time, volume: perf.volume(), weights };
+      const j = perf.joints();
+      const joints: RenderState["joints"] = { fingersL: j.fingersL, fingersR: j.fingersR };
+      for (const [role, a] of Object.entries(j.angles)) joints[role as Role] = [...a];
+      return { time: perf.time, volume: perf.volume(), weights, joints };
     },
   };
   window.respiraRender = api;

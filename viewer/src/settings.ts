@@ -5,13 +5,15 @@
 
 import { AT_CYCLE_END, type Transition } from "respira";
 
-import type { Condition } from "./presets.js";
+import { DEFAULT_PRESETS, type Condition, type PresetSet } from "./presets.js";
 
 /** The cycle kinds the panel offers for a custom pattern. */
 export const KINDS = Object.freeze(["linear", "sine", "keyframe", "spline"] as const);
 export type Kind = (typeof KINDS)[number];
 
 export interface Settings {
+  /** The preset set the stimuli come from (paper2010 | respira2026). */
+  presets: PresetSet;
   /** The stimulus: `neutral` or one of the 14 states, its condition, idle motion and its seed. */
   state: string;
   condition: Condition;
@@ -39,6 +41,7 @@ export interface Settings {
 
 export function defaultSettings(): Settings {
   return {
+    presets: DEFAULT_PRESETS,
     state: "neutral",
     condition: "expressive",
     idle: true,

@@ -5,7 +5,7 @@
 
 import type { Character } from "./character.js";
 import type { Messages } from "./messages.js";
-import type { Condition } from "./presets.js";
+import type { Condition, PresetSet } from "./presets.js";
 import type { Stage3D } from "./scene.js";
 import type { Performance } from "./staging.js";
 import type { FrameStats, Stats } from "./stats.js";
@@ -15,8 +15,17 @@ export interface RespiraViewer {
   stats(): Stats;
   messages(): string[];
   character(): { label: string; breathing: number; noTargets: string | null } | null;
-  performance(): { state: string; condition: string; time: number; volume: number; layers: string[] };
-  setState(state: string, condition?: Condition): void;
+  performance(): {
+    state: string;
+    condition: string;
+    presets: PresetSet;
+    duration: number;
+    time: number;
+    volume: number;
+    layers: string[];
+  };
+  /** Stage a stimulus (and, when given, a condition and a preset set) as the panel does. */
+  setState(state: string, condition?: Condition, presets?: PresetSet): void;
   /** Load a model from a URL (as `?model=`); resolves when shown or the message is up. */
   loadModel(url: string): Promise<void>;
   /** The camera and the character's framing landmarks (model space, metres for the default avatar). */
@@ -47,7 +56,7 @@ export interface LivePage {
   stage: Stage3D;
   character(): Character | null;
   performance(): Performance;
-  setState(state: string, condition?: Condition): void;
+  setState(state: string, condition?: Condition, presets?: PresetSet): void;
   loadModel(url: string): Promise<void>;
 }
 
@@ -66,12 +75,14 @@ export function installViewerApi(page: LivePage): RespiraViewer {
       return {
         state: perf.stimulus.name,
         condition: perf.condition,
+        presets: perf.presets,
+        duration: perf.stimulus.duration,
         time: perf.time,
         volume: perf.volume(),
         layers: perf.breather.layers,
       };
     },
-    setState: (state, condition) => page.setState(state, condition),
+    setState: (state, condition, presets) => page.setState(state, condition, presets),
     loadModel: (url) => page.loadModel(url),
     view: () => page.stage.describe(),
     measure: (frames) => page.stats.measure(frames),

@@ -30,7 +30,7 @@ import {
   urlSeed,
   type Checked,
 } from "../src/options.js";
-import { CHOICES } from "../src/presets.js";
+import { CHOICES, PRESET_SETS } from "../src/presets.js";
 
 const STATES =
   "neutral, excitement, relaxation, focus, pain, relief, boredom, anger, fear, panic, disgust, surprise, startle, sadness, joy";
@@ -184,19 +184,28 @@ describe("render mode: booleans, sizes, fps, model, time", () => {
 
 describe("stage options", () => {
   it("fills in the defaults: seed 0, idle motion on, the default avatar", () => {
-    expect(value(checkStageOptions(VALID))).toEqual({ ...VALID, seed: 0, idle: true, model: null });
-    expect(value(checkStageOptions({ ...VALID, seed: null, idle: null, model: null }))).toEqual({
-      ...VALID,
-      seed: 0,
-      idle: true,
-      model: null,
-    });
-    expect(value(checkStageOptions({ ...VALID, seed: 7, idle: false, model: "/models/a.glb" }))).toEqual({
-      ...VALID,
-      seed: 7,
-      idle: false,
-      model: "/models/a.glb",
-    });
+    const defaults = { seed: 0, idle: true, model: null, presets: "paper2010" };
+    expect(value(checkStageOptions(VALID))).toEqual({ ...VALID, ...defaults });
+    expect(
+      value(checkStageOptions({ ...VALID, seed: null, idle: null, model: null, presets: null })),
+    ).toEqual({ ...VALID, ...defaults });
+    expect(
+      value(
+        checkStageOptions({
+          ...VALID,
+          seed: 7,
+          idle: false,
+          model: "/models/a.glb",
+          presets: "respira2026",
+        }),
+      ),
+    ).toEqual({ ...VALID, seed: 7, idle: false, model: "/models/a.glb", presets: "respira2026" });
+  });
+
+  it("knows the preset sets", () => {
+    for (const name of PRESET_SETS)
+      expect(value(checkStageOptions({ ...VALID, presets: name })).presets).toBe(name);
+    expect(PRESET_SETS).toEqual(["paper2010", "respira2026"]);
   });
 
   it.each([
@@ -219,6 +228,10 @@ describe("stage options", () => {
     [{ ...VALID, seed: -1 }, "seed: -1 is not an integer in [0, 4294967295]"],
     [{ ...VALID, idle: "yes" }, 'idle: "yes" is not true or false'],
     [{ ...VALID, model: "" }, 'model: "" is not a URL'],
+    [{ ...VALID, presets: "respira2025" }, 'presets: "respira2025" is not one of paper2010, respira2026'],
+    [{ ...VALID, presets: "Paper2010" }, 'presets: "Paper2010" is not one of paper2010, respira2026'],
+    [{ ...VALID, presets: 2026 }, "presets: 2026 is not one of paper2010, respira2026"],
+    [{ ...VALID, presets: "" }, 'presets: "" is not one of paper2010, respira2026'],
   ])("refuses %j by name", (options, expected) => {
     expect(message(checkStageOptions(options))).toBe(expected);
   });
@@ -283,7 +296,16 @@ describe("URL parameters", () => {
       balance: null,
       model: null,
       connect: null,
+      presets: null,
     });
+  });
+
+  it("presets: the render mode's rule, on the text", () => {
+    expect(value(url("presets", "respira2026").presets as Checked<string>)).toBe("respira2026");
+    expect(value(url("presets", "paper2010").presets as Checked<string>)).toBe("paper2010");
+    expect(message(url("presets", "2026").presets)).toBe(
+      'presets: "2026" is not one of paper2010, respira2026',
+    );
   });
 
   it("mode is render or live", () => {
@@ -411,6 +433,10 @@ describe("the live viewer and the render mode answer alike", () => {
 
   it.each(["expressive", "control", "both", "", "Expressive"])("condition %j", (s) => {
     expect(url("condition", s).condition).toEqual(stage("condition", s));
+  });
+
+  it.each(["paper2010", "respira2026", "respira", "", "PAPER2010"])("presets %j", (s) => {
+    expect(url("presets", s).presets).toEqual(stage("presets", s));
   });
 
   it.each([0, 1, 2 ** 31, SEED_MAX, SEED_MAX + 1, -1, 1.5, -0.5, 1e21, NaN, Infinity, -Infinity])(

@@ -65,7 +65,7 @@ def test_frames_are_deterministic_and_seekable(render):
     shot = lambda: render.evaluate(GRAB)  # noqa: E731
     staged = render.evaluate("o => respiraRender.stage(o)", opts)
     region = staged.pop("chestRegion")
-    assert staged == {"duration": 3, "eventTime": None, "frames": 90}
+    assert staged == {"duration": 3, "eventTime": None, "frames": 90, "presets": "paper2010"}
     x0, y0, x1, y1 = region  # between the shoulders, from the base of the neck down
     assert 0.25 < x0 < 0.45 and 0.55 < x1 < 0.75 and 0.25 < y0 < 0.4 and y1 == 1
     render.evaluate("respiraRender.seek(1.2).then(() => respiraRender.frame())")
@@ -245,7 +245,7 @@ def test_bad_options_are_refused_by_name_and_the_page_keeps_working(render, opti
         width: 40, height: 30, fps: 10})
         .then(r => respiraRender.seek(0.5).then(() => respiraRender.frame()).then(() => r))""")
     assert ok.pop("chestRegion") is not None
-    assert ok == {"duration": 6, "eventTime": None, "frames": 60}
+    assert ok == {"duration": 6, "eventTime": None, "frames": 60, "presets": "paper2010"}
 
 
 def test_a_model_that_cannot_breathe_is_refused_and_one_that_can_is_staged(render, models, avatar):
@@ -264,7 +264,7 @@ def test_a_model_that_cannot_breathe_is_refused_and_one_that_can_is_staged(rende
         },
     )
     assert staged.pop("chestRegion") is not None
-    assert staged == {"duration": 6, "eventTime": None, "frames": 60}
+    assert staged == {"duration": 6, "eventTime": None, "frames": 60, "presets": "paper2010"}
     (models / "plain.gltf").write_text(
         '{"asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}], "scene": 0, "nodes": [{"name": "Empty"}]}'
     )
