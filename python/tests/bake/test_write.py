@@ -42,6 +42,7 @@ def test_one_linear_animation_per_state_named_after_it(baked):
         extras = a["extras"]["respira"]
         assert extras["loop"] is True and extras["breaths"] >= 1
         assert extras["targets"][:2] == ["breathChest", "breathBelly"]
+        assert extras.get("presets") == (None if a["name"] == "neutral" else "paper2010")
     # the avatar is untouched: same meshes, nodes, skins as the input
     assert len(doc["meshes"]) == 1 and "animations" in doc
 

@@ -70,7 +70,7 @@ class Clip:
     breaths: inspiration onsets in [0, length). face: the presets shown (empty without a face).
     events: the engine's events before the clip's end. give_back: (begin, end) seconds over
     which an event face is given back before the loop starts over (None: the face is the viewer's
-    all along).
+    all along). presets: the preset set of a state's clip (None for patterns outside the study).
     """
 
     name: str
@@ -82,6 +82,7 @@ class Clip:
     face: tuple[str, ...] = ()
     events: list[Event] = field(default_factory=list)
     give_back: tuple[float, float] | None = None
+    presets: str | None = None
 
     @property
     def length(self) -> float:
@@ -188,7 +189,8 @@ def bake_clip(
     breaths = sum(1 for e in events if e.type == INSPIRATION_ONSET)
     shown = tuple(dict.fromkeys(tr.preset for tr in tracks))
     back = next(iter(give_back.values())).span if give_back else None
-    return Clip(name or stage.name, times, weights, breaths, fps, seed, shown, events, back)
+    presets = stage.stim.presets if stage.stim else None
+    return Clip(name or stage.name, times, weights, breaths, fps, seed, shown, events, back, presets)
 
 
 def _loop_end(

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..events import INSPIRATION_ONSET, Event
-from ..library import Affect, gestures
+from ..library import DEFAULT_PRESETS, Affect, gestures
 from ..pattern import Layer
 
 #: Seconds an event face takes to come in, by preset (staging.ts ``ONSET``); others 0.3.
@@ -89,9 +89,9 @@ class GestureTiming:
         return out
 
 
-def gesture_timing(name: str) -> GestureTiming | None:
-    """The face timing of the library's gesture ``name`` (None if it is not one)."""
-    layers = gestures().get(name)
+def gesture_timing(name: str, presets: str = DEFAULT_PRESETS) -> GestureTiming | None:
+    """The face timing of the library's gesture ``name`` in a preset set (None if it is not one)."""
+    layers = gestures(presets).get(name)
     return GestureTiming(layers[0], RELEASE.get(name, DEFAULT_RELEASE)) if layers else None
 
 
@@ -127,11 +127,12 @@ def tracks(stim: Affect | None, events: Iterable[Event]) -> list[Track]:
     """The facial displays of a stimulus (``None``: a pattern outside the study, no face of its
     own) and of the gesture layers its breather started after t = 0 (``events``)."""
     out: list[Track] = []
+    presets = stim.presets if stim is not None else DEFAULT_PRESETS
     if stim is not None:
         face = stim.face
         top = stim.pattern.layers[0].name
-        if face.timing == "gesture" and top in gestures():
-            out.append(Track(face.preset, face.weight, 0.0, "gesture", gesture_timing(top)))
+        if face.timing == "gesture" and top in gestures(presets):
+            out.append(Track(face.preset, face.weight, 0.0, "gesture", gesture_timing(top, presets)))
         elif face.timing == "event":
             if stim.event_time is not None:
                 out.append(Track(face.preset, face.weight, stim.event_time, "event"))
@@ -143,7 +144,7 @@ def tracks(stim: Affect | None, events: Iterable[Event]) -> list[Track]:
         preset = GESTURE_FACE[e.layer]
         if any(o.preset == preset and abs(o.start - e.time) < 1e-6 for o in out):
             continue  # the state's own face at its event (the startle)
-        out.append(Track(preset, 1.0, e.time, "gesture", gesture_timing(e.layer)))
+        out.append(Track(preset, 1.0, e.time, "gesture", gesture_timing(e.layer, presets)))
     return out
 
 

@@ -202,6 +202,7 @@ def write_clips(avatar: str | Path, clips: list[Clip], out: str | Path, *, face:
                         "face": list(clip.face),
                         "targets": moved,
                         "faceGivenBack": list(clip.give_back) if clip.give_back else None,
+                        **({"presets": clip.presets} if clip.presets else {}),
                     }
                 },
             }

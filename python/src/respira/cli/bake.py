@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from ..errors import js_number
-from .patterns import subject
+from .patterns import presets_option, presets_subject
 from .runner import CliError, command
 
 PROG = "respira bake"
@@ -42,7 +42,8 @@ def cmd_bake(args: argparse.Namespace) -> int:
         from ..avatar import build
 
         avatar = build.ensure_default(progress=lambda m: print(m, file=sys.stderr, flush=True))
-    subjects = bake.all_states() if args.all else [subject(s) for s in args.states]
+    names = bake.all_states() if args.all else args.states
+    subjects = [presets_subject(s, args.presets) for s in names]
     report = bake.bake(
         subjects,
         out,
@@ -94,3 +95,4 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="append TEXT to every animation's name (--suffix=-loop: Godot imports the clips looping)",
     )
     p.add_argument("-o", "--output", required=True, metavar="OUT", help=".glb or .vrm to write")
+    presets_option(p)
