@@ -7,10 +7,12 @@ import asyncio
 import json
 import math
 
+import pytest
 from serve_helpers import ask, run
 from websockets.asyncio.client import connect
 
 import respira
+from respira.serve import Running, ServerSettings
 from respira.serve.server import MAX_COMMAND, MAX_DEPTH
 
 
@@ -295,3 +297,30 @@ def test_a_point_of_the_valence_arousal_plane_is_a_pattern(server):
     assert ok["ok"] == "set_pattern"
     assert state["layers"][0]["name"] == "affect" and state["layers"][0]["rate"] == expected.rate
     assert bad["error"] == "set_pattern: valence: 2 is outside [-1, 1]"
+
+
+def test_a_server_of_the_second_preset_set_means_its_names():
+    async def go(url):
+        async with connect(url) as ws:
+            await ask(ws, {"id": "ann", "op": "set_pattern", "pattern": "focus", "transition": "immediate"})
+            state = (await ask(ws, {"id": "ann", "op": "state"}))["state"]
+            assert state["layers"][0]["rate"] == 20  # respira2026's focus (the paper's: 35)
+            answer = await ask(ws, {"id": "ann", "op": "set_pattern", "pattern": "disgust.event"})
+            assert answer.get("ok") == "set_pattern"
+            # the set's laugh: its nine pulses, whether pushed as a gesture or named in layers
+            for m in (
+                {"op": "gesture", "name": "laugh", "transition": "immediate"},
+                {"op": "push", "layers": {"gesture": "laugh"}, "transition": "immediate"},
+            ):
+                assert (await ask(ws, {"id": "ann", **m})).get("ok") == m["op"]
+            state = (await ask(ws, {"id": "ann", "op": "state"}))["state"]
+            assert [la["name"] for la in state["layers"][:2]] == ["laugh", "laugh"]
+
+    ours = respira.gestures("respira2026")["laugh"][0]
+    assert ours != respira.gestures()["laugh"][0]
+    with Running(ServerSettings(port=0, presets="respira2026")) as s:
+        run(go(s.url))
+        laughs = [e for e in s.characters["ann"].breather._stack if e.layer.name == "laugh"]
+        assert len(laughs) == 2 and all(e.layer == ours for e in laughs)
+    with pytest.raises(respira.UnknownNameError, match='presets: "paper2011" is not one of paper2010'):
+        Running(ServerSettings(port=0, presets="paper2011"))

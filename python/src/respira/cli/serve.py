@@ -15,6 +15,7 @@ import errno
 import logging
 import sys
 
+from .patterns import presets_option
 from .runner import CliError, command
 
 
@@ -41,6 +42,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "VSeeFace or EVMC4U (port 39539); ID= sends one character only; repeatable",
     )
     p.add_argument("--max-clients", type=int, default=1000, help="connections at once (default: 1000)")
+    presets_option(p)
     p.add_argument("--max-characters", type=int, default=1000, help="characters at once (default: 1000)")
     p.add_argument(
         "--allowed-origin",
@@ -79,6 +81,7 @@ def run(args: argparse.Namespace) -> int:
         max_clients=args.max_clients,
         max_characters=args.max_characters,
         origins=args.allowed_origin or None,
+        presets=args.presets,
     )
     # the server's own failures (a bug) are always said; the protocol's chatter (handshakes that
     # fail, connections that drop) only with --log

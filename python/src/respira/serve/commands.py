@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 from ..breather import Breather
 from ..errors import CommandError, PatternError, RespiraError, UnknownNameError, show
-from ..library import affect, affects, gestures
+from ..library import DEFAULT_PRESETS, affect, affects, gestures
 from ..pattern import Pattern, load_layer, load_pattern
 
 #: The engine's commands a client may send, by their Python names (the order of the schema).
@@ -103,8 +103,9 @@ def check_id(value: object, *, wildcard: bool = False) -> str:
     return value
 
 
-def parse(message: object) -> Command:
-    """Check a decoded message and build its engine arguments; :class:`BadMessage` otherwise."""
+def parse(message: object, presets: str = DEFAULT_PRESETS) -> Command:
+    """Check a decoded message and build its engine arguments (names of states, events and
+    gestures in the preset set ``presets``); :class:`BadMessage` otherwise."""
     if not isinstance(message, dict):
         raise BadMessage(f'message: {show(message)} is not an object {{"id": …, "op": …}}')
     ref = message.get("ref")
@@ -131,9 +132,9 @@ def parse(message: object) -> Command:
     args = {key: message[key] for key in known if key in message}
     try:
         if "pattern" in args:
-            args["pattern"] = pattern_argument(args["pattern"])
+            args["pattern"] = pattern_argument(args["pattern"], presets)
         if "layers" in args:
-            args["layers"] = layers_argument(args["layers"])
+            args["layers"] = layers_argument(args["layers"], presets)
         if "utterance" in args:
             args["utterance"] = utterance_argument(args["utterance"])
     except (PatternError, UnknownNameError, CommandError) as error:
@@ -141,7 +142,7 @@ def parse(message: object) -> Command:
     return Command(op, ident, args, ref)
 
 
-def pattern_argument(value: object) -> Pattern:
+def pattern_argument(value: object, presets: str = DEFAULT_PRESETS) -> Pattern:
     """An affect name (``"panic"``, ``"neutral"``), a state's event pattern (``"surprise.event"``),
     a point of the valence–arousal plane (``{"valence": 0.6, "arousal": -0.2}``, each in [-1, 1]:
     ``respira.affect_at``) or a pattern object, checked by the engine's validator
@@ -149,27 +150,27 @@ def pattern_argument(value: object) -> Pattern:
     if isinstance(value, str):
         name, _, part = value.partition(".")
         if part == "event":
-            table = affects()
+            table = affects(presets)
             if name in table and table[name].event is not None:
                 return table[name].event  # type: ignore[return-value]
             with_events = [n for n, a in table.items() if a.event is not None]
             raise UnknownNameError(
                 f"pattern: {show(value)} is not one of " + ", ".join(f"{n}.event" for n in with_events)
             )
-        return affect(value)
+        return affect(value, presets)
     if isinstance(value, dict) and set(value) == {"valence", "arousal"}:
         from .. import affect_at  # the valence–arousal plane (issue 17)
 
         return affect_at(value["valence"], value["arousal"])
     if isinstance(value, dict):
-        return load_pattern(value, gestures(), "pattern")
+        return load_pattern(value, gestures(presets), "pattern")
     raise UnknownNameError(f"pattern: {show(value)} is not an affect name or a pattern object")
 
 
-def layers_argument(value: object) -> tuple:
+def layers_argument(value: object, presets: str = DEFAULT_PRESETS) -> tuple:
     """A layer object or a non-empty list of them (gesture references allowed), checked by the
     engine's validator (``layers[1].cycle.kind: …``)."""
-    table = gestures()
+    table = gestures(presets)
     if isinstance(value, dict):
         return tuple(load_layer(value, table, "layers"))
     if isinstance(value, list) and value:

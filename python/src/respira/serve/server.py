@@ -36,7 +36,7 @@ from websockets.exceptions import ConnectionClosed
 from ..breather import MAX_DT, Breather
 from ..errors import RespiraError
 from ..events import Event
-from ..library import neutral
+from ..library import DEFAULT_PRESETS, check_presets, gestures, neutral
 from . import vmc as vmc_mod
 from .commands import ALL, BadMessage, Command, apply, parse
 from .smartbody import is_smartbody, translate
@@ -62,7 +62,8 @@ class ServerSettings:
     """host, port (0: any free one); rate: frames per second (1–240); vmc: ``(id or None,
     (host, port))`` receivers; max_clients, max_characters: what is held at once; origins:
     allowed ``Origin`` headers of browser pages (``None``: loopback pages and non-browser clients;
-    ``["*"]``: any)."""
+    ``["*"]``: any); presets: the preset set whose states, events and gestures names mean
+    (:data:`respira.library.PRESET_SETS`)."""
 
     host: str = "127.0.0.1"
     port: int = DEFAULT_PORT
@@ -71,6 +72,7 @@ class ServerSettings:
     max_clients: int = 1000
     max_characters: int = 1000
     origins: list[str] | None = None
+    presets: str = DEFAULT_PRESETS
 
 
 class ServedCharacter:
@@ -79,9 +81,9 @@ class ServedCharacter:
 
     __slots__ = ("id", "breather", "born", "_id_json")
 
-    def __init__(self, ident: str, born: float) -> None:
+    def __init__(self, ident: str, born: float, presets: str = DEFAULT_PRESETS) -> None:
         self.id = ident
-        self.breather = Breather(neutral(), seed=zlib.crc32(ident.encode()))
+        self.breather = Breather(neutral(), seed=zlib.crc32(ident.encode()), gestures=gestures(presets))
         self.born = born
         self._id_json = json.dumps(ident)
 
@@ -193,6 +195,7 @@ class BreathingServer:
         lo, hi = RATE_RANGE
         if not lo <= settings.rate <= hi:
             raise ValueError(f"rate: {settings.rate:g} is not in [{lo:g}, {hi:g}] frames per second")
+        check_presets(settings.presets)
         self.settings = settings
         self.characters: dict[str, ServedCharacter] = {}
         self.clients: set[Client] = set()
@@ -370,7 +373,7 @@ class BreathingServer:
                 raw = decode(message)
             if isinstance(raw, dict):
                 ref = raw.get("ref") if isinstance(raw.get("ref"), (str, int)) else None
-            command = parse(raw)
+            command = parse(raw, self.settings.presets)
             ref = command.ref
             answer = self.execute(client, command)
         except BadMessage as error:
@@ -443,7 +446,7 @@ class BreathingServer:
                 f"id: {json.dumps(ident)} would be character {len(self.characters) + 1}: the server holds "
                 f"at most {self.settings.max_characters} (--max-characters; remove one first)"
             )
-        return ServedCharacter(ident, now)
+        return ServedCharacter(ident, now, self.settings.presets)
 
     def _character(self, ident: str, now: float) -> ServedCharacter:
         ch = self.characters.get(ident)
