@@ -44,7 +44,8 @@ async (options) => {
   if (!canvases.length) throw new Error("the render page has no canvas");
   const canvas = canvases.reduce((a, b) => (b.width * b.height > a.width * a.height ? b : a));
   return { duration: info.duration, eventTime: info.eventTime ?? null, frames: info.frames,
-           width: canvas.width, height: canvas.height, chestRegion: info.chestRegion ?? null };
+           width: canvas.width, height: canvas.height, chestRegion: info.chestRegion ?? null,
+           presets: info.presets ?? null };
 }
 """
 
@@ -110,8 +111,9 @@ def frame_bytes(width: int, height: int) -> int:
 @dataclass(frozen=True)
 class Staged:
     """What the page staged: the stimulus's length (s), its event time, its frame count, the
-    canvas's size, and the chest region (left, top, right, bottom as fractions of the canvas,
-    from the skeleton; ``None`` when the character has no neck or upper arms)."""
+    canvas's size, the chest region (left, top, right, bottom as fractions of the canvas,
+    from the skeleton; ``None`` when the character has no neck or upper arms), and the preset
+    set it staged (``None`` from a page that does not say)."""
 
     duration: float
     event_time: float | None
@@ -119,6 +121,7 @@ class Staged:
     width: int
     height: int
     chest_region: tuple[float, float, float, float] | None = None
+    presets: str | None = None
 
 
 class RenderPage:
@@ -166,6 +169,7 @@ class RenderPage:
             int(info["width"]),
             int(info["height"]),
             chest_region(info.get("chestRegion")),
+            info.get("presets") if isinstance(info.get("presets"), str) else None,
         )
         if (staged.width, staged.height) != (options["width"], options["height"]):
             raise PageError(

@@ -386,12 +386,15 @@ class RenderSession:
 
 
 def _check_staged(job: Job, staged: Staged) -> None:
-    """The viewer must stage the study's stimulus: its length, event time and frame count."""
-    stim = state(job.state)
+    """The viewer must stage the study's stimulus of the job's preset set: the set, the
+    stimulus's length, event time and frame count."""
+    stim = state(job.state, job.presets)
+    source = "spec/study.json" if job.presets == DEFAULT_PRESETS else f"the {job.presets} presets"
+    if (staged.presets or DEFAULT_PRESETS) != job.presets:
+        raise PageError(f"the viewer staged {job.label} of the {staged.presets} presets, not {job.presets}")
     if abs(staged.duration - stim.duration) > 1e-6:
         raise PageError(
-            f"the viewer staged {job.label} as {staged.duration:g} s, "
-            f"but spec/study.json says {stim.duration:g} s"
+            f"the viewer staged {job.label} as {staged.duration:g} s, but {source} says {stim.duration:g} s"
         )
     want_event = stim.event_time
     if (want_event is None) != (staged.event_time is None) or (
@@ -399,7 +402,7 @@ def _check_staged(job: Job, staged: Staged) -> None:
     ):
         raise PageError(
             f"the viewer staged {job.label} with its event at {staged.event_time}, "
-            f"but spec/study.json says {want_event}"
+            f"but {source} says {want_event}"
         )
     expected = frame_count(stim.duration, job.fps)
     if staged.frames != expected:
