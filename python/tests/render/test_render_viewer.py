@@ -115,3 +115,28 @@ def test_the_first_seconds_are_the_whole_videos_first_seconds(rendered):
     info, frames = read_video(folder / "startle_expressive.mp4")
     assert info.frames == 150 and results["startle_expressive.mp4"].frames == 150
     assert frames[-1].std() > 5  # a picture, not a blank canvas
+
+
+def test_a_second_set_is_staged_by_the_page_and_its_suspension_holds_the_body_still(
+    chromium, viewer_dist, tmp_path
+):
+    """respira2026 through the real page: the page stages the set's lengths (relaxation 30 s,
+    checked against the job's set), and surprise's suspension [2, 3] s holds the idle motion
+    still, so frames inside it differ in far fewer pixels than the paper's (where the idle motion
+    goes on; blinks run on the same clock in both)."""
+    jobs = [
+        Job("relaxation", "control", tmp_path / "r" / "relaxation_control.mp4", SIZE, 30.0, 1.0, 0, True, p)
+        for p in ("respira2026",)
+    ] + [
+        Job("surprise", "expressive", tmp_path / p / "surprise_expressive.mp4", SIZE, 30.0, 3.0, 0, True, p)
+        for p in ("paper2010", "respira2026")
+    ]
+    with RenderSession(chromium, viewer_dist) as r:
+        done = r.render(jobs, workers=1)
+    assert [d.frames for d in done] == [30, 90, 90]
+    moving = {}
+    for p in ("paper2010", "respira2026"):
+        _, frames = read_video(tmp_path / p / "surprise_expressive.mp4", height=SIZE[1])
+        a, b = frames[round(2.3 * 30)].astype(int), frames[round(2.8 * 30)].astype(int)
+        moving[p] = int((np.abs(a - b) > 3).sum())
+    assert moving["respira2026"] * 5 < moving["paper2010"], moving
