@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
@@ -560,3 +561,236 @@ def test_a_boundary_within_the_snap_is_reached_as_a_breather_reaches_it():
         batch.update(1 / 60)
         breather.update(1 / 60)
         assert batch.volume()[0] == pytest.approx(breather.volume(), abs=1e-9)
+
+
+# ----- speak, blend_to, set_balance ---------------------------------------------------------
+WORDS = ["hello", "there,", "how", "are", "you", "doing", "today?", "fine.", "breathing", "slowly"]
+
+
+def topmost(b: Breather, accepts):
+    """The entry a Breather's set_rate / set_depth addresses (what the batch's rates, depths read)."""
+    return next(e for e in reversed(b._stack) if accepts(e))
+
+
+def rates_of(breathers: list[Breather]) -> list[float]:
+    return [topmost(b, lambda e: e.layer.cycle.relative).rate for b in breathers]
+
+
+def depths_of(breathers: list[Breather]) -> list[tuple[float, float]]:
+    return [topmost(b, lambda e: e.layer.cycle.kind != "hold").depth(b.time) for b in breathers]
+
+
+@st.composite
+def utterances(draw):
+    if draw(st.booleans()):
+        words = draw(st.lists(st.sampled_from(WORDS), min_size=1, max_size=8))
+        return respira.utterance_from_text(" ".join(words), rate=draw(st.floats(2.0, 8.0)))
+    count = draw(st.integers(1, 6))
+    gaps = draw(st.lists(st.floats(0.0, 2.0), min_size=count, max_size=count))
+    durations = draw(st.lists(st.floats(0.0, 1.0), min_size=count, max_size=count))
+    starts = list(np.cumsum(gaps))
+    return respira.load_utterance(
+        {
+            "words": [
+                {"text": draw(st.sampled_from(WORDS)), "start": float(s), "duration": d}
+                for s, d in zip(starts, durations, strict=True)
+            ]
+        }
+    )
+
+
+@st.composite
+def blend_targets(draw):
+    if draw(st.booleans()):
+        return respira.affect_at(draw(st.floats(-1.0, 1.0)), draw(st.floats(-1.0, 1.0)))
+    kind = draw(st.sampled_from(["linear", "sine"]))
+    return pattern_of(
+        draw(cycles(kind=kind)),
+        irregularity=draw(st.sampled_from([0.0, 0.2])),
+        layer_balance=draw(st.none() | fraction),
+        balance=draw(st.none() | fraction),
+        rate=draw(st.floats(4.0, 60.0)),
+    )
+
+
+@st.composite
+def stack_commands(draw, n):
+    """set_rate / set_depth (as before), set_balance, speak and blend_to, to a few breathers."""
+    sel = sorted(draw(st.sets(st.integers(0, n - 1), min_size=1, max_size=n)))
+    kind = draw(st.sampled_from(["rate", "depth", "balance", "speak", "blend"]))
+    if kind in ("rate", "depth"):
+        return draw(commands(n))
+    if kind == "balance":
+        values = draw(st.lists(fraction, min_size=len(sel), max_size=len(sel)))
+        return ("balance", sel, (values, draw(st.sampled_from([0.05, 1.0, draw(st.floats(0.05, 5.0))]))))
+    if kind == "speak":
+        pause = draw(st.sampled_from([0.25, draw(st.floats(0.05, 1.0))]))
+        max_group = draw(st.none() | st.floats(0.5, 8.0))
+        return ("speak", sel, (draw(utterances()), pause, max_group))
+    return ("blend", sel, (draw(blend_targets()), draw(st.floats(0.05, 20.0))))
+
+
+def command_all(batch, breathers, command) -> None:
+    kind, sel, args = command
+    if kind in ("rate", "depth"):
+        command_both(batch, breathers, command)
+    elif kind == "balance":
+        values, ramp = args
+        batch.set_balance(np.asarray(values), ramp, where=sel)
+        for j, i in enumerate(sel):
+            breathers[i].set_balance(values[j], ramp)
+    elif kind == "speak":
+        utterance, pause, max_group = args
+        batch.speak(utterance, pause=pause, max_group=max_group, where=sel)
+        for i in sel:
+            breathers[i].speak(utterance, pause=pause, max_group=max_group)
+    else:
+        pattern, seconds = args
+        batch.blend_to(pattern, seconds, where=sel)
+        for i in sel:
+            breathers[i].blend_to(pattern, seconds)
+
+
+@st.composite
+def stack_scenarios(draw, phased=False):
+    pattern, n, rates, depths, seeds, phases, balance, _ = draw(scenarios(phased=phased))
+    dt = st.floats(0.0, 0.5) | st.floats(0.0, 10.0) | st.just(0.0) | st.just(1 / 60)
+    steps = draw(st.lists(st.tuples(dt, st.none() | stack_commands(n)), min_size=1, max_size=30))
+    return pattern, n, rates, depths, seeds, phases, balance, steps
+
+
+def assert_all_same(batch, breathers) -> None:
+    assert_same(batch, breathers)
+    np.testing.assert_allclose(batch.balance(), [b.balance() for b in breathers], rtol=0, atol=TOL)
+    np.testing.assert_allclose(batch.rates, rates_of(breathers), rtol=0, atol=TOL)
+    np.testing.assert_allclose(batch.depths(), depths_of(breathers), rtol=0, atol=TOL)
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(stack_scenarios())
+def test_speak_blend_to_and_set_balance_equal_breathers(scenario):
+    pattern, n, rates, depths, seeds, _, balance, steps = scenario
+    batch, breathers = twins(pattern, n, rates, depths, seeds, balance=balance)
+    for dt, command in steps:
+        if command is not None:
+            command_all(batch, breathers, command)
+            assert_all_same(batch, breathers)
+        batch.update(dt)
+        for b in breathers:
+            b.update(dt)
+        assert_all_same(batch, breathers)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(stack_scenarios(phased=True))
+def test_speak_blend_to_and_set_balance_with_phases(scenario):
+    pattern, n, rates, depths, seeds, phases, balance, steps = scenario
+    batch, breathers = twins(pattern, n, rates, depths, seeds, phases, balance=balance)
+    for dt, command in steps:
+        if command is not None:
+            command_all(batch, breathers, command)
+        batch.update(dt)
+        for b in breathers:
+            b.update(dt)
+        assert_all_same(batch, breathers)
+
+
+UTTERANCE = respira.utterance_from_text("One short phrase, and then another one.")
+
+
+ORIGIN = respira.affect_at(0, 0)
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda b: b.set_balance(1.5),
+        lambda b: b.set_balance(math.nan),
+        lambda b: b.set_balance("left"),
+        lambda b: b.set_balance(True),
+        lambda b: b.set_balance(0.3, 0.0),
+        lambda b: b.set_balance(0.3, math.inf),
+        lambda b: b.speak("hello"),
+        lambda b: b.speak(UTTERANCE, pause=0.0),
+        lambda b: b.speak(UTTERANCE, pause="x"),
+        lambda b: b.speak(UTTERANCE, max_group=61),
+        lambda b: b.blend_to("panic", 2.0),
+        lambda b: b.blend_to(ORIGIN, 0.0),
+        lambda b: b.blend_to(ORIGIN, 601),
+        lambda b: b.blend_to(ORIGIN, None),
+        lambda b: b.blend_to(respira.affect("pain"), 2.0),
+        lambda b: b.blend_to(respira.affect("joy"), 2.0),
+    ],
+)
+def test_bad_arguments_give_a_breathers_message_and_change_nothing(call):
+    breather = Breather(LINEAR)
+    with pytest.raises(CommandError) as expected:
+        call(breather)
+    batch = BreatherBatch(LINEAR, 4, rates=np.linspace(10, 30, 4))
+    batch.update(1.3)
+    message = str(expected.value)
+    assert "\n" not in message
+    assert_refused(batch, call, "^" + re.escape(message) + "$")
+    assert not batch._solo  # nobody left the arrays
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (
+            lambda b: b.set_balance([0.2, 0.3]),
+            r"balance: an array of shape \(2,\) is not a number or an array",
+        ),
+        (lambda b: b.set_balance([0.2, 1.3], where=[0, 2]), r"balance\[1\]: 1.3 is outside \[0, 1\]"),
+        (lambda b: b.set_balance(0.2, where=[5]), r"where\[0\]: 5 is outside \[0, 3\]"),
+        (lambda b: b.speak(UTTERANCE, where=[0, 0]), r"where: an index appears more than once"),
+        (lambda b: b.blend_to(respira.affect_at(0, 0), 2.0, where=[True]), r"where: a mask of shape \(1,\)"),
+    ],
+)
+def test_bad_selections_and_arrays_are_refused(call, message):
+    batch = BreatherBatch(LINEAR, 4, rates=np.linspace(10, 30, 4))
+    batch.update(0.4)
+    assert_refused(batch, call, message)
+
+
+def test_a_speaker_returns_to_the_arrays_when_its_speech_is_over():
+    pattern = pattern_of(cycle_of("spline", 0.3, 0.2), irregularity=0.3)
+    rates = np.array([12.0, 15.0, 20.0, 25.0, 30.0])
+    depths = [(0.1, 0.4)] * 5
+    batch, breathers = twins(pattern, 5, rates, depths, np.arange(5), balance=0.3)
+    for _ in range(100):
+        batch.update(1 / 60)
+        for b in breathers:
+            b.update(1 / 60)
+    batch.set_depth(0.2, 0.5, IMMEDIATE, 3.0, where=[1])
+    breathers[1].set_depth(0.2, 0.5, IMMEDIATE, 3.0)
+    batch.speak(UTTERANCE, where=[1, 3])
+    for i in (1, 3):
+        breathers[i].speak(UTTERANCE)
+    batch.set_balance([0.8, 0.1], 2.0, where=[3, 4])
+    breathers[3].set_balance(0.8, 2.0)
+    breathers[4].set_balance(0.1, 2.0)
+    assert sorted(batch._solo) == [1, 3]
+    for _ in range(60 * 20):
+        batch.update(1 / 60)
+        for b in breathers:
+            b.update(1 / 60)
+        assert_all_same(batch, breathers)
+        if batch.time > 100 / 60 + UTTERANCE.end + 0.1:
+            assert not batch._solo  # back in the arrays once the speech was over
+    assert not batch._solo
+
+
+def test_a_blended_breather_stays_on_its_own_and_the_others_in_the_arrays():
+    pattern = respira.neutral()
+    batch, breathers = twins(pattern, 4, [15.0] * 4, [(0.05, 0.25)] * 4, np.arange(4))
+    target = respira.affect_at(0.6, 0.9)
+    batch.blend_to(target, 6.0, where=[2])
+    breathers[2].blend_to(target, 6.0)
+    for _ in range(60 * 30):
+        batch.update(1 / 60)
+        for b in breathers:
+            b.update(1 / 60)
+        assert_all_same(batch, breathers)
+    assert list(batch._solo) == [2]
+    assert batch.rates[2] == target.layers[0].rate

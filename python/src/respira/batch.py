@@ -4,17 +4,31 @@ Scope. Every breather of a :class:`BreatherBatch` plays the same single looping 
 :class:`~respira.pattern.Pattern` whose only layer repeats ``"infinite"`` with a ``relative``
 cycle of kind ``linear``, ``sine``, ``keyframe`` or ``spline`` (pauses, ``ie_ratio`` and the
 layer's irregularity included). Per breather it keeps the rate (breaths/min), the depth
-(lo, hi), the seed of the irregularity and a phase offset. There is no layer stack: no
-gestures, suspensions, push/pop or events — use :class:`~respira.breather.Breather` for
-characters that need them. Within that scope, breather ``i`` of a batch gives the same volume
-and weights (within rounding, 1e-9) as a ``Breather`` playing that layer with the same rate,
-depth and seed, given the same ``set_rate`` / ``set_depth`` commands at the same times, whatever
+(lo, hi), the seed of the irregularity, the balance and a phase offset, in flat arrays. There is
+no layer stack in the arrays: no gestures, suspensions, push/pop or events — use
+:class:`~respira.breather.Breather` for characters that need them. Within that scope, breather
+``i`` of a batch gives the same volume and weights (within rounding, 1e-9) as a ``Breather``
+playing that layer with the same rate, depth and seed, given the same ``set_rate`` /
+``set_depth`` / ``set_balance`` / ``speak`` / ``blend_to`` commands at the same times, whatever
 the step sizes.
 
-Memory: 56 bytes per breather (rate, depth, the run's start, period, end and anchor), plus 16
-when the layer is irregular (amplitude factor, noise hash, run count), 8 for per-breather
-balances, 8–16 once ``at_cycle_end`` changes have been given and 32 while immediate depth
-changes glide (dropped when every glide has ended).
+``set_rate``, ``set_depth`` and ``set_balance`` act on the arrays. ``speak`` and ``blend_to``
+need a stack: a breather given one leaves the arrays and is played from then on by a
+``Breather`` of its own, made from its state at that moment (its run, depth and its glide,
+pending changes, irregularity count, balance and its glide), so nothing jumps; the batch
+advances it in ``update`` and reads it into ``volume()``, ``weights()``, ``balance()``,
+``depths()`` and ``rates`` (the stacked breathers' events are not kept). A breather whose speech
+is over and that plays the batch's own layer again (its stack is that one entry, nothing
+queued) returns to the arrays at the next ``update``; after a ``blend_to`` it plays another
+layer and stays on its own ``Breather``. The other breathers keep the arrays' speed.
+
+Memory: 60 bytes per breather (rate, depth, the run's start, period, end and anchor, seed),
+plus 16 when the layer is irregular (amplitude factor, noise hash, run count), 8 for
+per-breather balances (32 more once they have glided, and 8 for per-breather base balances),
+8–16 once ``at_cycle_end`` changes have been given and 32 while immediate depth changes glide
+(dropped when every glide has ended), 8 once a breather has come back from its own ``Breather``
+(the count of its entries, on which a later blend's noise depends); and a ``Breather`` for each
+breather on its own.
 """
 
 from __future__ import annotations
@@ -24,18 +38,27 @@ import operator
 
 import numpy as np
 
+from .blend import blend_target
 from .breather import (
     AT_CYCLE_END,
     BALANCE,
+    BALANCE_RAMP,
+    BLEND_RANGE,
     DEPTH_RAMP,
+    MAX_DT,
     RAMP_RANGE,
     SNAP,
     TARGETS,
+    Breather,
+    _check_number,
     _check_transition,
 )
+from .entry import Entry
 from .errors import CommandError, PatternError, show
 from .noise import GOLDEN
 from .pattern import INFINITE, Pattern
+from .ramp import Ramp
+from .run import Run
 from .validate import RATE_RANGE
 
 __all__ = ["KINDS", "BreatherBatch"]
@@ -142,6 +165,21 @@ def _seeds(value: object, n: int) -> np.ndarray:
     return arr.astype(np.uint32)
 
 
+class _Solo(Breather):
+    """A breather of a batch played on a stack of its own (``speak``, ``blend_to``); the batch
+    keeps no events, so it emits none."""
+
+    def _emit(self, t: float, kind: str, entry: Entry) -> None:
+        pass
+
+
+def _ramp_of(start: float, end: float, t0: float, duration: float) -> Ramp:
+    """A Ramp from ``start`` at ``t0`` to ``end`` over ``duration`` (0: at ``end`` already)."""
+    ramp = Ramp(start, t0)
+    ramp.to(end, t0, duration)
+    return ramp
+
+
 def _check_pattern(pattern: object) -> None:
     if not isinstance(pattern, Pattern):
         raise CommandError(f"pattern: expected a Pattern, not {type(pattern).__name__}")
@@ -223,7 +261,7 @@ class BreatherBatch:
         if np.ndim(balance) == 0:
             base = float(base[0])  # one balance for all: no array kept
         if pattern.balance is not None:  # the pattern's balance wins, as in Breather
-            base = pattern.balance
+            base = float(pattern.balance)
 
         self.n = n
         self.time = 0.0
@@ -255,10 +293,21 @@ class BreatherBatch:
         self._pause_in = cycle.post_inspiratory_pause
         self._pause_ex = cycle.post_expiratory_pause
         self._irr = layer.irregularity
-        # the balance in force (constant: a breather starts at its target, and a batch has no
-        # commands that change it)
-        self._balance = base if layer.balance is None else layer.balance
+        # the balance: the base (Breather's, set by set_balance), and the balance in force, the
+        # layer's when it has one, else the base; a breather starts at it (no glide at t = 0).
+        # One Ramp for all while every breather has the same, else per breather: the ends, and
+        # the glides' starts, times and lengths while some glide
+        self._base: float | np.ndarray = base
+        first = base if layer.balance is None else float(layer.balance)
+        self._ramp: Ramp | None = Ramp(first) if np.ndim(first) == 0 else None  # type: ignore[arg-type]
+        self._balance: np.ndarray | None = None if self._ramp is not None else first  # type: ignore[assignment]
+        self._bglide: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._bglide_until = -math.inf
+        # breathers given speak or blend_to, each played by a Breather of its own
+        self._solo: dict[int, _Solo] = {}
+        self._serials: np.ndarray | None = None  # entries a breather back from its own has made
         # per breather
+        self._seed = seed
         self._rate = rate
         self._lo = lo  # the depth in force (the end of a glide while one is under way)
         self._hi = hi
@@ -289,31 +338,49 @@ class BreatherBatch:
 
     @property
     def rates(self) -> np.ndarray:
-        """The rates in force (breaths/min), a copy; pending ``at_cycle_end`` rates excluded."""
-        return self._rate.copy()
+        """The rates in force (breaths/min), a copy; pending ``at_cycle_end`` rates excluded (for a
+        breather on its own, the rate of the layer ``set_rate`` addresses)."""
+        out = self._rate.copy()
+        for i, b in self._solo.items():
+            out[i] = b._topmost(lambda e: e.layer.cycle.relative, "rates", "relative cycle").rate
+        return out
 
     def depths(self) -> np.ndarray:
-        """The depth (lo, hi) in force now, shape (n, 2) (mid-glide values during a glide)."""
+        """The depth (lo, hi) in force now, shape (n, 2) (mid-glide values during a glide; for a
+        breather on its own, the depth of the layer ``set_depth`` addresses)."""
         lo, hi = self._depth(self.time, None)
-        return np.stack([lo, hi], axis=1)
+        out = np.stack([lo, hi], axis=1)
+        for i, b in self._solo.items():
+            out[i] = b._topmost(lambda e: e.layer.cycle.kind != "hold", "depths", "depth").depth(self.time)
+        return out
 
     def volume(self) -> np.ndarray:
         """Respiratory volume ∈ [0, 1] of every breather now, float64 of shape (n,)."""
-        return self._volume(self.time, None)
+        v = self._volume(self.time, None)
+        for i, b in self._solo.items():
+            v[i] = b.volume()
+        return v
 
     def balance(self) -> np.ndarray:
         """Thoracic share ∈ [0, 1] of every breather now, shape (n,)."""
-        b = self._balance
-        return np.full(self.n, b) if np.ndim(b) == 0 else np.array(b, dtype=np.float64)
+        b = self._balance_at(self.time)
+        out = np.full(self.n, b) if np.ndim(b) == 0 else np.array(b, dtype=np.float64)
+        for i, solo in self._solo.items():
+            out[i] = solo.balance()
+        return out
 
     def weights(self) -> np.ndarray:
         """Morph-target weights now, shape (n, 2), columns in ``TARGETS`` order
         (breathChest, breathBelly), each in [0, 1]."""
         v = self._volume(self.time, None)
-        b = self._balance
+        b = self._balance_at(self.time)
         out = np.empty((self.n, len(TARGETS)))
         np.multiply(v, np.minimum(1.0, 2.0 * b), out=out[:, 0])
         np.multiply(v, np.minimum(1.0, 2.0 * (1.0 - b)), out=out[:, 1])
+        for i, solo in self._solo.items():
+            w = solo.weights()
+            out[i, 0] = w["breathChest"]
+            out[i, 1] = w["breathBelly"]
         return out
 
     # ----- time ---------------------------------------------------------------------------
@@ -339,6 +406,10 @@ class BreatherBatch:
         self.time = t
         if self._glide is not None and t >= self._glide_until:
             self._glide = None  # every glide is over: the depth is its end values from now on
+        if self._bglide is not None and t >= self._bglide_until:
+            self._bglide = None  # every balance glide is over
+        if self._solo:
+            self._update_solos(float(dt))
 
     def _start_runs(self, idx: np.ndarray, tb: np.ndarray, volume: np.ndarray) -> None:
         """``Entry.start_run`` for the breathers ``idx`` whose runs end at ``tb``, anchored at
@@ -391,6 +462,7 @@ class BreatherBatch:
         sel = self._selection(where)
         rate = _floats("rates", rates, self._count(sel), *RATE_RANGE, unit="breaths/min")
         _check_transition(transition)
+        self._forward(sel, lambda b, j: b.set_rate(float(rate[j]), transition))
         if transition == AT_CYCLE_END:
             if self._pending_rate is None:
                 self._pending_rate = np.full(self.n, np.nan)
@@ -419,6 +491,7 @@ class BreatherBatch:
         self._period[sel] = new
         self._end[sel] = start + new + p1 + self._pause_ex
         self._rate[sel] = rate
+        self._park()
 
     def set_depth(
         self,
@@ -446,6 +519,7 @@ class BreatherBatch:
             raise CommandError(f"{name}: [{show(float(lo[i]))}, {show(float(hi[i]))}] must rise (low < high)")
         ramp = _scalar("ramp", ramp, *RAMP_RANGE, "s")
         _check_transition(transition)
+        self._forward(sel, lambda b, j: b.set_depth(float(lo[j]), float(hi[j]), transition, ramp))
         if transition == AT_CYCLE_END:
             if self._pending_lo is None:
                 self._pending_lo = np.full(self.n, np.nan)
@@ -474,7 +548,258 @@ class BreatherBatch:
         self._lo[sel] = lo
         self._hi[sel] = hi
 
+    def set_balance(self, balance: object, ramp: float = BALANCE_RAMP, *, where: object = None) -> None:
+        """Set the base balance (thoracic share, [0, 1]) of every breather or of those ``where``
+        selects (one number, or one per selected breather), as ``Breather.set_balance``: used
+        while the layer sets none, the balance glides there from its value now over ``ramp``
+        seconds ([0.05, 60]); a layer's own balance stays in force."""
+        sel = self._selection(where)
+        m = self._count(sel)
+        if np.ndim(balance) == 0:
+            values = np.full(m, _scalar("balance", balance, 0.0, 1.0))
+        else:
+            values = _floats("balance", balance, m, 0.0, 1.0)
+        ramp = _scalar("ramp", ramp, *RAMP_RANGE, "s")
+        self._forward(sel, lambda b, j: b.set_balance(float(values[j]), ramp))
+        t = self.time
+        if self._ramp is not None and isinstance(sel, slice) and np.ndim(balance) == 0:
+            # one for all, and it stays so
+            b = float(values[0])
+            self._base = b
+            if self.layer.balance is None and b != self._ramp.end:
+                self._ramp.to(b, t, ramp)
+            return
+        self._per_breather_balance()
+        assert self._balance is not None
+        idx = np.arange(self.n) if isinstance(sel, slice) else sel
+        base = self._base
+        if np.ndim(base) == 0:
+            self._base = base = np.full(self.n, base)
+        base[idx] = values  # type: ignore[index]
+        if self.layer.balance is not None:
+            return  # the layer's balance stays in force
+        change = values != self._balance[idx]
+        if not change.any():
+            return
+        j = idx[change]
+        now = self._balance_at(t)
+        if self._bglide is None:
+            self._bglide = (self._balance.copy(), np.zeros(self.n), np.zeros(self.n))
+        start, t0, dur = self._bglide
+        start[j] = now[j]
+        t0[j] = t
+        dur[j] = ramp
+        self._balance[j] = values[change]
+        self._bglide_until = max(self._bglide_until, t + ramp)
+
+    # ----- speech and blending: a stack of its own ----------------------------------------
+    def speak(
+        self, utterance, *, pause: float = 0.25, max_group: float | None = None, where: object = None
+    ) -> None:
+        """``Breather.speak`` for every breather or for those ``where`` selects: each speaks
+        ``utterance`` from now (its word times count from this call), on a Breather of its own
+        until the speech is over (see the module's notes)."""
+        from . import speech
+
+        sel = self._selection(where)
+        if not isinstance(utterance, speech.Utterance):
+            raise CommandError("speak: expected an Utterance (from load_utterance or utterance_from_text)")
+        pause, max_group = speech.check_options(pause, max_group)
+        for i in self._indices(sel):
+            self._own(int(i)).speak(utterance, pause=pause, max_group=max_group)
+
+    def blend_to(self, pattern: Pattern, seconds: float, *, where: object = None) -> None:
+        """``Breather.blend_to`` for every breather or for those ``where`` selects: each moves to
+        ``pattern``'s breathing (one linear or sine layer) over ``seconds`` ∈ [0.05, 600] from
+        the end of its breath under way, on a Breather of its own from now on."""
+        sel = self._selection(where)
+        if not isinstance(pattern, Pattern):
+            raise CommandError("blend_to: expected a Pattern")
+        seconds = _check_number("seconds", seconds, *BLEND_RANGE, "s")
+        blend_target(pattern)
+        for i in self._indices(sel):
+            self._own(int(i)).blend_to(pattern, seconds)
+
+    def _indices(self, sel: np.ndarray | slice) -> np.ndarray:
+        return np.arange(self.n) if isinstance(sel, slice) else sel
+
+    def _forward(self, sel: np.ndarray | slice, command) -> None:
+        """Give ``command(breather, j)`` to every selected breather on its own (j: its place in
+        the selection)."""
+        if not self._solo:
+            return
+        place = None
+        if not isinstance(sel, slice):
+            place = np.full(self.n, -1, dtype=np.intp)
+            place[sel] = np.arange(sel.size)
+        for i, b in self._solo.items():
+            j = i if place is None else int(place[i])
+            if j >= 0:
+                command(b, j)
+
+    def _park(self) -> None:
+        """Keep the breathers on their own out of the arrays' cycle ends."""
+        if self._solo:
+            self._end[list(self._solo)] = math.inf
+
+    def _own(self, i: int) -> _Solo:
+        """Breather ``i`` on a Breather of its own (made from its state now, if not yet)."""
+        solo = self._solo.get(i)
+        if solo is not None:
+            return solo
+        t = self.time
+        solo = _Solo(self.pattern, seed=int(self._seed[i]))
+        entry = solo._stack[0]
+        entry.rate = float(self._rate[i])
+        lo, hi = float(self._lo[i]), float(self._hi[i])
+        glide = self._glide
+        if glide is not None and glide[3][i] > 0.0 and t < glide[2][i] + glide[3][i]:
+            t0, dur = float(glide[2][i]), float(glide[3][i])
+            entry.low = _ramp_of(float(glide[0][i]), lo, t0, dur)
+            entry.high = _ramp_of(float(glide[1][i]), hi, t0, dur)
+        else:
+            entry.low, entry.high = Ramp(lo, t), Ramp(hi, t)
+        if self._pending_rate is not None and not np.isnan(self._pending_rate[i]):
+            entry.pending_rate = float(self._pending_rate[i])
+        if self._pending_lo is not None and not np.isnan(self._pending_lo[i]):
+            assert self._pending_hi is not None
+            entry.pending_depth = (float(self._pending_lo[i]), float(self._pending_hi[i]))
+        amp = 1.0
+        if self._irr > 0.0:
+            assert self._runs is not None and self._amp is not None
+            entry.runs = int(self._runs[i])
+            amp = float(self._amp[i])
+        run = Run(self.layer.cycle, float(self._start[i]), float(self._period[i]), amp)
+        run.anchor = float(self._anchor[i])
+        run.peak_pending = run.peak_pending and run.peak_time > t
+        entry.run = run
+        solo._time = t
+        solo._next = run.next_time
+        if self._serials is not None:
+            solo._serial = int(self._serials[i])  # (the noise of a blend's entry depends on it)
+        base = self._base
+        solo._base_balance = float(base if np.ndim(base) == 0 else base[i])  # type: ignore[index]
+        if self._ramp is not None:
+            r = self._ramp
+            solo._balance = _ramp_of(r.start, r.end, r.t0, r.duration)
+        else:
+            assert self._balance is not None
+            bg = self._bglide
+            end = float(self._balance[i])
+            if bg is not None and bg[2][i] > 0.0 and t < bg[1][i] + bg[2][i]:
+                solo._balance = _ramp_of(float(bg[0][i]), end, float(bg[1][i]), float(bg[2][i]))
+            else:
+                solo._balance = Ramp(end, t)
+        self._solo[i] = solo
+        self._end[i] = math.inf
+        return solo
+
+    def _update_solos(self, dt: float) -> None:
+        for i, solo in list(self._solo.items()):
+            left = dt
+            while left > MAX_DT:  # a batch's update may be longer than a Breather's
+                solo.update(MAX_DT)
+                left -= MAX_DT
+            solo.update(left)
+            stack = solo._stack
+            if len(stack) == 1 and stack[0].serial == 0 and not solo._queue:
+                self._back(i, solo)  # the speech is over: its own layer again, in the arrays
+
+    def _back(self, i: int, solo: _Solo) -> None:
+        """Breather ``i`` from its own Breather back into the arrays (it plays the batch's layer,
+        entry 0, nothing queued)."""
+        t = self.time
+        entry = solo._stack[0]
+        run = entry.run
+        assert run is not None
+        self._rate[i] = entry.rate
+        self._start[i] = run.start
+        self._period[i] = run.period
+        self._end[i] = run.end
+        self._anchor[i] = run.anchor
+        if self._irr > 0.0:
+            assert self._runs is not None and self._amp is not None
+            self._runs[i] = entry.runs % 2**32
+            self._amp[i] = run.amp
+        if entry.pending_rate is not None or self._pending_rate is not None:
+            if self._pending_rate is None:
+                self._pending_rate = np.full(self.n, np.nan)
+            self._pending_rate[i] = np.nan if entry.pending_rate is None else entry.pending_rate
+        if entry.pending_depth is not None or self._pending_lo is not None:
+            if self._pending_lo is None:
+                self._pending_lo = np.full(self.n, np.nan)
+                self._pending_hi = np.full(self.n, np.nan)
+            assert self._pending_hi is not None
+            lo, hi = (np.nan, np.nan) if entry.pending_depth is None else entry.pending_depth
+            self._pending_lo[i] = lo
+            self._pending_hi[i] = hi
+        low, high = entry.low, entry.high
+        self._lo[i] = low.end
+        self._hi[i] = high.end
+        if low.duration > 0.0 and t < low.t0 + low.duration:
+            if self._glide is None:
+                self._glide = (self._lo.copy(), self._hi.copy(), np.zeros(self.n), np.zeros(self.n))
+            lo0, hi0, t0, dur = self._glide
+            lo0[i], hi0[i], t0[i], dur[i] = low.start, high.start, low.t0, low.duration
+            self._glide_until = max(self._glide_until, low.t0 + low.duration)
+        elif self._glide is not None:
+            self._glide[3][i] = 0.0
+        r = solo._balance
+        same = self._ramp is not None and (r.start, r.end, r.t0, r.duration) == (
+            self._ramp.start,
+            self._ramp.end,
+            self._ramp.t0,
+            self._ramp.duration,
+        )
+        if not (same and np.ndim(self._base) == 0 and solo._base_balance == self._base):
+            self._per_breather_balance()
+            assert self._balance is not None
+            if np.ndim(self._base) == 0:
+                self._base = np.full(self.n, self._base)
+            self._base[i] = solo._base_balance  # type: ignore[index]
+            self._balance[i] = r.end
+            if r.duration > 0.0 and t < r.t0 + r.duration:
+                if self._bglide is None:
+                    self._bglide = (self._balance.copy(), np.zeros(self.n), np.zeros(self.n))
+                start, t0, dur = self._bglide
+                start[i], t0[i], dur[i] = r.start, r.t0, r.duration
+                self._bglide_until = max(self._bglide_until, r.t0 + r.duration)
+            elif self._bglide is not None:
+                self._bglide[2][i] = 0.0
+        if self._serials is None:
+            self._serials = np.ones(self.n, dtype=np.int64)
+        self._serials[i] = solo._serial
+        del self._solo[i]
+
     # ----- internals ----------------------------------------------------------------------
+    def _per_breather_balance(self) -> None:
+        """From one balance Ramp for all to per-breather arrays (the same values)."""
+        r = self._ramp
+        if r is None:
+            return
+        self._ramp = None
+        self._balance = np.full(self.n, r.end)
+        if r.duration > 0.0 and self.time < r.t0 + r.duration:
+            self._bglide = (np.full(self.n, r.start), np.full(self.n, r.t0), np.full(self.n, r.duration))
+            self._bglide_until = r.t0 + r.duration
+
+    def _balance_at(self, t: float) -> float | np.ndarray:
+        """The balance in force at ``t``: one number for all, or an array (read only)."""
+        if self._ramp is not None:
+            return self._ramp.value(t)
+        end = self._balance
+        assert end is not None
+        glide = self._bglide
+        if glide is None or t >= self._bglide_until:
+            return end
+        start, t0, dur = glide
+        done = (dur <= 0.0) | (t >= t0 + dur)
+        with np.errstate(divide="ignore", invalid="ignore"):  # dur 0: those are ``done``
+            a = (t - t0) / dur
+            mid = start + (end - start) * a * a * (3.0 - 2.0 * a)  # Ramp.value's smoothstep
+        mid = np.clip(mid, np.minimum(start, end), np.maximum(start, end))
+        return np.where(done, end, np.where(t <= t0, start, mid))
+
     def _selection(self, where: object) -> np.ndarray | slice:
         if where is None:
             return slice(None)
