@@ -6,19 +6,33 @@
  * {@link Pattern} whose only layer repeats `"infinite"` with a `relative` cycle of kind
  * `linear`, `sine`, `keyframe` or `spline` (pauses, `ie_ratio` and the layer's irregularity
  * included). Per breather it keeps the rate (breaths/min), the depth (lo, hi), the seed of the
- * irregularity and a phase offset. There is no layer stack: no gestures, suspensions, push/pop
- * or events — use {@link Breather} for characters that need them. Within that scope, breather
- * `i` of a batch gives the same volume and weights (within rounding, 1e-9) as a `Breather`
- * playing that layer with the same rate, depth and seed, given the same `setRate` / `setDepth`
- * commands at the same times, whatever the step sizes (a boundary less than 1e-10 s ahead
- * counts as reached, as for a `Breather`).
+ * irregularity, the balance and a phase offset. There is no layer stack in the arrays: no
+ * gestures, suspensions, push/pop or events — use {@link Breather} for characters that need
+ * them. Within that scope, breather `i` of a batch gives the same volume and weights (within
+ * rounding, 1e-9) as a `Breather` playing that layer with the same rate, depth and seed, given
+ * the same `setRate` / `setDepth` / `setBalance` / `speak` / `blendTo` commands at the same
+ * times, whatever the step sizes (a boundary less than 1e-10 s ahead counts as reached, as for
+ * a `Breather`).
  *
- * Memory: 72 bytes per breather (rate, depth, the run's start, period and its reciprocal, end,
- * anchor and span, each a `Float64Array`), plus 16 when the layer is irregular (amplitude
- * factor, noise hash, run count), 4 for keyframe cycles of more than 8 inner knots (the cached
- * knot interval), 8 for per-breather balances, 8–16 once `at_cycle_end` changes have been
- * given, and 48 once immediate depth changes have glided (the glides, and the depths and spans
- * they give now; kept for the next glide, where Python drops them).
+ * `setRate`, `setDepth` and `setBalance` act on the arrays. `speak` and `blendTo` need a stack: a
+ * breather given one leaves the arrays and is played from then on by a `Breather` of its own,
+ * made from its state at that moment (its run, depth and its glide, pending changes,
+ * irregularity count, balance and its glide), so nothing jumps; the batch advances it in
+ * `update` and reads it into `volume`, `weights`, `balance`, `depths` and `rates` (its events
+ * are not kept). A breather whose speech is over and that plays the batch's own layer again
+ * (its stack is that one entry, nothing queued) returns to the arrays at the next `update`;
+ * after a `blendTo` it plays another layer and stays on its own `Breather`. The others keep the
+ * arrays' speed: `update` and the kernels are unchanged while no breather is on its own.
+ *
+ * Memory: 76 bytes per breather (rate, depth, the run's start, period and its reciprocal, end,
+ * anchor and span, each a `Float64Array`, and the seed), plus 16 when the layer is irregular
+ * (amplitude factor, noise hash, run count), 4 for keyframe cycles of more than 8 inner knots
+ * (the cached knot interval), 8 for per-breather balances (40 more once they have glided, and 8
+ * for per-breather base balances), 8–16 once `at_cycle_end` changes have been given, 48 once
+ * immediate depth changes have glided (the glides, and the depths and spans they give now; kept
+ * for the next glide, where Python drops them), 8 once a breather has come back from its own
+ * `Breather` (the count of its entries, on which a later blend's noise depends); and a
+ * `Breather` for each breather on its own.
  *
  * Arithmetic: the same formulas as Python's batch, but for the kernels' speed-ups (products by
  * the reciprocals of the period, of the knot intervals and of τa, each interval's shape as a
@@ -27,19 +41,28 @@
  * @module
  */
 
+import { blendTarget } from "./blend.js";
 import {
   AT_CYCLE_END,
   BALANCE,
+  BALANCE_RAMP,
+  BLEND_RANGE,
+  Breather,
   DEPTH_RAMP,
+  MAX_DT,
   RAMP_RANGE,
   SNAP,
   checkNumber,
   checkTransition,
   type Transition,
 } from "./breather.js";
+import type { Entry } from "./entry.js";
 import { CommandError, PatternError, show } from "./errors.js";
 import { GOLDEN, mix32 } from "./noise.js";
 import { INFINITE, Pattern, type Layer } from "./pattern.js";
+import { Ramp } from "./ramp.js";
+import { Run } from "./run.js";
+import { Utterance, checkOptions, type SpeakOptions } from "./speech.js";
 import { RATE_RANGE } from "./validate.js";
 
 /** The cycle kinds a batch plays (holds only make sense on a stack). */
@@ -74,6 +97,43 @@ export interface BatchOptions {
 /** The breathers a command acts on (Python's `where=` keyword). */
 export interface WhereOption {
   where?: Where;
+}
+
+/** Options of {@link BreatherBatch.speak}: a `Breather`'s, and `where`. */
+export interface BatchSpeakOptions extends SpeakOptions, WhereOption {}
+
+/** What the batch reads and sets of a `Breather` it plays a breather on (its private state). */
+interface Inside {
+  _time: number;
+  _next: number;
+  _serial: number;
+  _baseBalance: number;
+  readonly _stack: Entry[];
+  readonly _queue: unknown[];
+  readonly _balance: Ramp;
+  _emit: (...args: never[]) => void;
+}
+
+const inside = (b: Breather): Inside => b as unknown as Inside;
+
+/** Set `ramp` to go from `start` at `t0` to `end` over `duration` (0: at `end` already). */
+function setRamp(ramp: Ramp, start: number, end: number, t0: number, duration: number): void {
+  ramp.to(start, t0, 0.0);
+  ramp.to(end, t0, duration);
+}
+
+/** The entry a Breather's `setRate` addresses (the topmost with a relative cycle). */
+function rated(b: Breather): Entry {
+  const stack = inside(b)._stack;
+  for (let i = stack.length - 1; i >= 0; i--) if (stack[i].layer.cycle.relative) return stack[i];
+  return stack[0];
+}
+
+/** The entry a Breather's `setDepth` addresses (the topmost that is not a hold). */
+function deep(b: Breather): Entry {
+  const stack = inside(b)._stack;
+  for (let i = stack.length - 1; i >= 0; i--) if (stack[i].layer.cycle.kind !== "hold") return stack[i];
+  return stack[0];
 }
 
 /** A buffer the batch writes numbers into. */
@@ -452,11 +512,25 @@ export class BreatherBatch {
   private readonly _pauseIn: number;
   private readonly _pauseEx: number;
   private readonly _irr: number;
-  // the balance in force (constant: a breather starts at its target, and a batch has no
-  // commands that change it); one for all, or one per breather
-  private readonly _balance: number;
-  private readonly _balances: Float64Array | null;
+  // the balance: the base (a Breather's, set by setBalance), one for all or per breather, and
+  // the balance in force, the layer's when it has one, else the base (a breather starts at it):
+  // one Ramp for all while every breather has the same, else per breather the ends, and the
+  // glides' starts, times and lengths once some have glided (and the balances they give now)
+  private _base: number;
+  private _bases: Float64Array | null;
+  private _ramp: Ramp | null;
+  private _balances: Float64Array | null;
+  private _bStart: Float64Array | null;
+  private _bT0: Float64Array | null;
+  private _bDur: Float64Array | null;
+  private _bNow: Float64Array | null;
+  private _bGliding: boolean;
+  private _bUntil: number; // every balance glide has ended at this time
+  // breathers given speak or blendTo, each played by a Breather of its own
+  private _solos: Map<number, Breather> | null;
+  private _serials: Float64Array | null; // entries a breather back from its own has made
   // per breather
+  private readonly _seed: Uint32Array;
   private readonly _rate: Float64Array;
   private readonly _lo: Float64Array; // the depth in force (the end of a glide while one is under way)
   private readonly _hi: Float64Array;
@@ -510,13 +584,16 @@ export class BreatherBatch {
     const phase = floats("phases", phases ?? 0.0, n, 0.0, 1.0, "", true);
     const balance = options.balance === undefined ? BALANCE : options.balance;
     const base = floats("balance", balance, n, 0.0, 1.0);
-    let balances: Float64Array | null = inspect(balance).shape.length === 0 ? null : base;
+    let bases: Float64Array | null = inspect(balance).shape.length === 0 ? null : base;
     let one = base[0];
     if (pattern.balance !== null) {
       // the pattern's balance wins, as in Breather
-      balances = null;
+      bases = null;
       one = pattern.balance;
     }
+    this._base = one;
+    this._bases = bases;
+    let balances = bases === null ? null : bases.slice();
     if (layer.balance !== null) {
       balances = null;
       one = layer.balance;
@@ -532,9 +609,15 @@ export class BreatherBatch {
     this._pauseIn = cycle.postInspiratoryPause;
     this._pauseEx = cycle.postExpiratoryPause;
     this._irr = layer.irregularity;
-    this._balance = one;
+    this._ramp = balances === null ? new Ramp(one) : null;
     this._balances = balances;
+    this._bStart = this._bT0 = this._bDur = this._bNow = null;
+    this._bGliding = false;
+    this._bUntil = -Infinity;
+    this._solos = null;
+    this._serials = null;
     // per breather
+    this._seed = Uint32Array.from(seed);
     this._rate = rate;
     this._lo = lo;
     this._hi = hi;
@@ -586,9 +669,14 @@ export class BreatherBatch {
     return this._time;
   }
 
-  /** The rates in force (breaths/min), a copy; pending `at_cycle_end` rates excluded. */
+  /**
+   * The rates in force (breaths/min), a copy; pending `at_cycle_end` rates excluded (for a
+   * breather on its own, the rate of the layer `setRate` addresses).
+   */
   get rates(): Float64Array {
-    return this._rate.slice();
+    const out = this._rate.slice();
+    if (this._solos !== null) for (const [i, b] of this._solos) out[i] = rated(b).rate;
+    return out;
   }
 
   /**
@@ -605,6 +693,13 @@ export class BreatherBatch {
       o[2 * i] = this._dlo;
       o[2 * i + 1] = this._dhi;
     }
+    if (this._solos !== null) {
+      for (const [i, b] of this._solos) {
+        const e = deep(b);
+        o[2 * i] = e.low.value(t);
+        o[2 * i + 1] = e.high.value(t);
+      }
+    }
     return o;
   }
 
@@ -613,6 +708,7 @@ export class BreatherBatch {
     const o = (out ?? new Float64Array(this.n)) as T;
     checkOut("volume", o, this.n, "1 per breather");
     this._evaluate(o, 1);
+    if (this._solos !== null) for (const [i, b] of this._solos) o[i] = b.volume();
     return o;
   }
 
@@ -620,8 +716,9 @@ export class BreatherBatch {
   balance<T extends Floats = Float64Array>(out?: T): T {
     const o = (out ?? new Float64Array(this.n)) as T;
     checkOut("balance", o, this.n, "1 per breather");
-    if (this._balances === null) o.fill(this._balance, 0, this.n);
-    else o.set(this._balances);
+    if (this._ramp !== null) o.fill(this._ramp.value(this._time), 0, this.n);
+    else o.set(this._balancesAt(this._time));
+    if (this._solos !== null) for (const [i, b] of this._solos) o[i] = b.balance();
     return o;
   }
 
@@ -640,6 +737,14 @@ export class BreatherBatch {
     const o = (out ?? new Float64Array(2 * this.n)) as T;
     checkOut("weights", o, 2 * this.n, "2 per breather");
     this._evaluate(o, 2);
+    if (this._solos !== null) {
+      const w = { breathChest: 0.0, breathBelly: 0.0 };
+      for (const [i, b] of this._solos) {
+        b.weights(w);
+        o[2 * i] = w.breathChest;
+        o[2 * i + 1] = w.breathBelly;
+      }
+    }
     return o;
   }
 
@@ -664,6 +769,8 @@ export class BreatherBatch {
     }
     this._time = t;
     if (this._gliding && t >= this._glideUntil) this._gliding = false; // every glide is over
+    if (this._bGliding && t >= this._bUntil) this._bGliding = false; // every balance glide is over
+    if (this._solos !== null) this._updateSolos(dt);
   }
 
   private _wrap(i: number, reach: number): void {
@@ -729,6 +836,7 @@ export class BreatherBatch {
     const m = sel === null ? this.n : sel.length;
     const rate = floats("rates", rates, m, RATE_RANGE[0], RATE_RANGE[1], "breaths/min");
     checkTransition(transition);
+    this._forward(sel, (b, j) => b.setRate(rate[j], transition));
     if (transition === AT_CYCLE_END) {
       const pending = this._pendingRate ?? (this._pendingRate = new Float64Array(this.n).fill(NaN));
       for (let j = 0; j < m; j++) pending[sel === null ? j : sel[j]] = rate[j];
@@ -758,6 +866,7 @@ export class BreatherBatch {
       this._end[i] = start + next + p1 + p2;
       this._rate[i] = rate[j];
     }
+    this._park();
   }
 
   /**
@@ -788,6 +897,8 @@ export class BreatherBatch {
     }
     ramp = checkNumber("ramp", ramp, RAMP_RANGE[0], RAMP_RANGE[1], "s");
     checkTransition(transition);
+    const glideFor = ramp;
+    this._forward(sel, (b, j) => b.setDepth(lo[j], hi[j], transition, glideFor));
     if (transition === AT_CYCLE_END) {
       if (this._pendingLo === null) {
         this._pendingLo = new Float64Array(this.n).fill(NaN);
@@ -836,7 +947,311 @@ export class BreatherBatch {
     this._glideUntil = Math.max(this._glideUntil, t + ramp);
   }
 
+  /**
+   * Set the base balance (thoracic share, [0, 1]) of every breather or of those `where` selects
+   * (one number, or one per selected breather), as `Breather.setBalance`: used while the layer
+   * sets none, the balance glides there from its value now over `ramp` seconds ([0.05, 60]); a
+   * layer's own balance stays in force. Python: `set_balance`.
+   */
+  setBalance(balance: PerBreather, ramp: number = BALANCE_RAMP, options: WhereOption = {}): void {
+    const sel = this._selection(options.where);
+    const m = sel === null ? this.n : sel.length;
+    const one = inspect(balance).shape.length === 0;
+    const values = one
+      ? new Float64Array(m).fill(checkNumber("balance", balance, 0.0, 1.0))
+      : floats("balance", balance, m, 0.0, 1.0);
+    ramp = checkNumber("ramp", ramp, RAMP_RANGE[0], RAMP_RANGE[1], "s");
+    const glideFor = ramp;
+    this._forward(sel, (b, j) => b.setBalance(values[j], glideFor));
+    const t = this._time;
+    const own = this.layer.balance !== null; // the layer's balance stays in force
+    if (this._ramp !== null && sel === null && one) {
+      // one for all, and it stays so
+      this._base = values[0];
+      this._bases = null;
+      if (!own && values[0] !== this._ramp.end) this._ramp.to(values[0], t, ramp);
+      return;
+    }
+    this._perBreather();
+    const bases = this._bases ?? (this._bases = new Float64Array(this.n).fill(this._base));
+    const ends = this._balances as Float64Array;
+    for (let j = 0; j < m; j++) {
+      const i = sel === null ? j : sel[j];
+      bases[i] = values[j];
+      if (own || values[j] === ends[i]) continue;
+      const now = this._balanceOf(i, t);
+      this._bGlides();
+      (this._bStart as Float64Array)[i] = now;
+      (this._bT0 as Float64Array)[i] = t;
+      (this._bDur as Float64Array)[i] = ramp;
+      ends[i] = values[j];
+      this._bUntil = Math.max(this._bUntil, t + ramp);
+    }
+  }
+
+  // ----- speech and blending: a stack of its own --------------------------------------------
+
+  /**
+   * `Breather.speak` for every breather or for those `where` selects: each speaks `utterance`
+   * from now (its word times count from this call), on a `Breather` of its own until the speech
+   * is over (see the module's notes).
+   */
+  speak(utterance: Utterance, options: BatchSpeakOptions = {}): void {
+    const sel = this._selection(options.where);
+    if (!(utterance instanceof Utterance)) {
+      throw new CommandError("speak: expected an Utterance (from load_utterance or utterance_from_text)");
+    }
+    const [pause, maxGroup] = checkOptions(
+      options.pause === undefined ? 0.25 : options.pause,
+      options.maxGroup === undefined ? null : options.maxGroup,
+    );
+    const m = sel === null ? this.n : sel.length;
+    for (let j = 0; j < m; j++) this._own(sel === null ? j : sel[j]).speak(utterance, { pause, maxGroup });
+  }
+
+  /**
+   * `Breather.blendTo` for every breather or for those `where` selects: each moves to
+   * `pattern`'s breathing (one linear or sine layer) over `seconds` ∈ [0.05, 600] from the end
+   * of its breath under way, on a `Breather` of its own from now on. Python: `blend_to`.
+   */
+  blendTo(pattern: Pattern, seconds: number, options: WhereOption = {}): void {
+    const sel = this._selection(options.where);
+    if (!(pattern instanceof Pattern)) throw new CommandError("blend_to: expected a Pattern");
+    seconds = checkNumber("seconds", seconds, BLEND_RANGE[0], BLEND_RANGE[1], "s");
+    blendTarget(pattern);
+    const m = sel === null ? this.n : sel.length;
+    for (let j = 0; j < m; j++) this._own(sel === null ? j : sel[j]).blendTo(pattern, seconds);
+  }
+
+  /** Give `command(breather, j)` to every selected breather on its own (j: its place in the selection). */
+  private _forward(sel: Int32Array | null, command: (b: Breather, j: number) => void): void {
+    const solos = this._solos;
+    if (solos === null) return;
+    if (sel === null) {
+      for (const [i, b] of solos) command(b, i);
+      return;
+    }
+    for (let j = 0; j < sel.length; j++) {
+      const b = solos.get(sel[j]);
+      if (b !== undefined) command(b, j);
+    }
+  }
+
+  /** Keep the breathers on their own out of the arrays' cycle ends. */
+  private _park(): void {
+    if (this._solos !== null) for (const i of this._solos.keys()) this._end[i] = Infinity;
+  }
+
+  /** Breather `i` on a Breather of its own (made from its state now, if not yet). */
+  private _own(i: number): Breather {
+    const solos = this._solos ?? (this._solos = new Map());
+    const found = solos.get(i);
+    if (found !== undefined) return found;
+    const t = this._time;
+    const solo = new Breather(this.pattern, { seed: this._seed[i] });
+    const s = inside(solo);
+    s._emit = () => {}; // the batch keeps no events
+    solo.drainEvents();
+    const entry = s._stack[0];
+    entry.rate = this._rate[i];
+    const lo = this._lo[i];
+    const hi = this._hi[i];
+    const dur = this._glideDur;
+    if (this._gliding && dur !== null && dur[i] > 0.0 && t < (this._glideT0 as Float64Array)[i] + dur[i]) {
+      const t0 = (this._glideT0 as Float64Array)[i];
+      setRamp(entry.low, (this._glideLo as Float64Array)[i], lo, t0, dur[i]);
+      setRamp(entry.high, (this._glideHi as Float64Array)[i], hi, t0, dur[i]);
+    } else {
+      setRamp(entry.low, lo, lo, t, 0.0);
+      setRamp(entry.high, hi, hi, t, 0.0);
+    }
+    const pendingRate = this._pendingRate;
+    if (pendingRate !== null && pendingRate[i] === pendingRate[i]) entry.pendingRate = pendingRate[i];
+    const pendingLo = this._pendingLo;
+    if (pendingLo !== null && pendingLo[i] === pendingLo[i]) {
+      entry.pendingDepth = Object.freeze([pendingLo[i], (this._pendingHi as Float64Array)[i]] as [
+        number,
+        number,
+      ]);
+    }
+    let amp = 1.0;
+    if (this._irr > 0.0) {
+      entry.runs = (this._runs as Uint32Array)[i];
+      amp = (this._amp as Float64Array)[i];
+    }
+    const run = new Run(this.layer.cycle, this._start[i], this._period[i], amp);
+    run.anchor = this._anchor[i];
+    run.peakPending = run.peakPending && run.peakTime > t;
+    entry.run = run;
+    s._time = t;
+    s._next = run.nextTime;
+    if (this._serials !== null) s._serial = this._serials[i]; // (the noise of a blend's entry depends on it)
+    s._baseBalance = this._bases === null ? this._base : this._bases[i];
+    if (this._ramp !== null) {
+      const r = this._ramp;
+      setRamp(s._balance, r.start, r.end, r.t0, r.duration);
+    } else {
+      const end = (this._balances as Float64Array)[i];
+      const bDur = this._bDur;
+      if (this._bGliding && bDur !== null && bDur[i] > 0.0 && t < (this._bT0 as Float64Array)[i] + bDur[i]) {
+        setRamp(s._balance, (this._bStart as Float64Array)[i], end, (this._bT0 as Float64Array)[i], bDur[i]);
+      } else {
+        setRamp(s._balance, end, end, t, 0.0);
+      }
+    }
+    solos.set(i, solo);
+    this._end[i] = Infinity;
+    return solo;
+  }
+
+  private _updateSolos(dt: number): void {
+    const solos = this._solos as Map<number, Breather>;
+    for (const [i, solo] of [...solos]) {
+      let left = dt;
+      while (left > MAX_DT) {
+        // a batch's update may be longer than a Breather's
+        solo.update(MAX_DT);
+        left -= MAX_DT;
+      }
+      solo.update(left);
+      const s = inside(solo);
+      if (s._stack.length === 1 && s._stack[0].serial === 0 && s._queue.length === 0) this._back(i, solo);
+    }
+    if (solos.size === 0) this._solos = null;
+  }
+
+  /** Breather `i` from its own Breather back into the arrays (it plays the batch's layer, entry 0, nothing queued). */
+  private _back(i: number, solo: Breather): void {
+    const t = this._time;
+    const s = inside(solo);
+    const entry = s._stack[0];
+    const run = entry.run as Run;
+    this._rate[i] = entry.rate;
+    this._start[i] = run.start;
+    this._period[i] = run.period;
+    this._inv[i] = 1.0 / run.period;
+    this._end[i] = run.end;
+    this._anchor[i] = run.anchor;
+    if (this._irr > 0.0) {
+      (this._runs as Uint32Array)[i] = entry.runs >>> 0;
+      (this._amp as Float64Array)[i] = run.amp;
+    }
+    if (entry.pendingRate !== null || this._pendingRate !== null) {
+      const pending = this._pendingRate ?? (this._pendingRate = new Float64Array(this.n).fill(NaN));
+      pending[i] = entry.pendingRate ?? NaN;
+    }
+    if (entry.pendingDepth !== null || this._pendingLo !== null) {
+      if (this._pendingLo === null) {
+        this._pendingLo = new Float64Array(this.n).fill(NaN);
+        this._pendingHi = new Float64Array(this.n).fill(NaN);
+      }
+      this._pendingLo[i] = entry.pendingDepth === null ? NaN : entry.pendingDepth[0];
+      (this._pendingHi as Float64Array)[i] = entry.pendingDepth === null ? NaN : entry.pendingDepth[1];
+    }
+    const low = entry.low;
+    const high = entry.high;
+    this._lo[i] = low.end;
+    this._hi[i] = high.end;
+    if (low.duration > 0.0 && t < low.t0 + low.duration) {
+      if (!this._gliding) {
+        if (this._glideDur === null) {
+          this._glideLo = new Float64Array(this.n);
+          this._glideHi = new Float64Array(this.n);
+          this._glideT0 = new Float64Array(this.n);
+          this._glideDur = new Float64Array(this.n);
+        } else {
+          this._glideDur.fill(0.0);
+        }
+        this._gliding = true;
+      }
+      (this._glideLo as Float64Array)[i] = low.start;
+      (this._glideHi as Float64Array)[i] = high.start;
+      (this._glideT0 as Float64Array)[i] = low.t0;
+      (this._glideDur as Float64Array)[i] = low.duration;
+      this._glideUntil = Math.max(this._glideUntil, low.t0 + low.duration);
+    } else if (this._glideDur !== null) {
+      this._glideDur[i] = 0.0;
+    }
+    this._respan(i);
+    const r = s._balance;
+    const ramp = this._ramp;
+    const same =
+      ramp !== null &&
+      this._bases === null &&
+      r.start === ramp.start &&
+      r.end === ramp.end &&
+      r.t0 === ramp.t0 &&
+      r.duration === ramp.duration &&
+      s._baseBalance === this._base;
+    if (!same) {
+      this._perBreather();
+      const bases = this._bases ?? (this._bases = new Float64Array(this.n).fill(this._base));
+      bases[i] = s._baseBalance;
+      (this._balances as Float64Array)[i] = r.end;
+      if (r.duration > 0.0 && t < r.t0 + r.duration) {
+        this._bGlides();
+        (this._bStart as Float64Array)[i] = r.start;
+        (this._bT0 as Float64Array)[i] = r.t0;
+        (this._bDur as Float64Array)[i] = r.duration;
+        this._bUntil = Math.max(this._bUntil, r.t0 + r.duration);
+      } else if (this._bDur !== null) {
+        this._bDur[i] = 0.0;
+      }
+    }
+    const serials = this._serials ?? (this._serials = new Float64Array(this.n).fill(1));
+    serials[i] = s._serial;
+    (this._solos as Map<number, Breather>).delete(i);
+  }
+
   // ----- internals --------------------------------------------------------------------------
+
+  /** From one balance Ramp for all to per-breather arrays (the same values). */
+  private _perBreather(): void {
+    const r = this._ramp;
+    if (r === null) return;
+    this._ramp = null;
+    this._balances = new Float64Array(this.n).fill(r.end);
+    if (r.duration > 0.0 && this._time < r.t0 + r.duration) {
+      this._bGlides();
+      (this._bStart as Float64Array).fill(r.start);
+      (this._bT0 as Float64Array).fill(r.t0);
+      (this._bDur as Float64Array).fill(r.duration);
+      this._bUntil = r.t0 + r.duration;
+    }
+  }
+
+  /** The per-breather balance glides, allocated (and cleared when every one had ended). */
+  private _bGlides(): void {
+    if (this._bGliding) return;
+    if (this._bDur === null) {
+      this._bStart = new Float64Array(this.n);
+      this._bT0 = new Float64Array(this.n);
+      this._bDur = new Float64Array(this.n);
+    } else {
+      this._bDur.fill(0.0);
+    }
+    this._bGliding = true;
+  }
+
+  /** Breather `i`'s balance in force at `t` (per-breather balances; `Ramp.value`). */
+  private _balanceOf(i: number, t: number): number {
+    const end = (this._balances as Float64Array)[i];
+    if (!this._bGliding || t >= this._bUntil) return end;
+    const d = (this._bDur as Float64Array)[i];
+    const t0 = (this._bT0 as Float64Array)[i];
+    if (d <= 0.0 || t >= t0 + d) return end;
+    const start = (this._bStart as Float64Array)[i];
+    return t <= t0 ? start : glide(start, end, (t - t0) / d);
+  }
+
+  /** The per-breather balances in force at `t` (the ends, or their values now while some glide). */
+  private _balancesAt(t: number): Float64Array {
+    const ends = this._balances as Float64Array;
+    if (!this._bGliding || t >= this._bUntil) return ends;
+    const now = this._bNow ?? (this._bNow = new Float64Array(this.n));
+    for (let i = 0; i < this.n; i++) now[i] = this._balanceOf(i, t);
+    return now;
+  }
 
   /** The breathers `where` selects, as indices (`null`: all). */
   private _selection(where: unknown): Int32Array | null {
@@ -953,13 +1368,14 @@ export class BreatherBatch {
       lo = nowLo;
       span = nowSpan;
     }
-    const b = this._balance;
+    const ramp = this._ramp;
+    const b = ramp === null ? 0.5 : ramp.value(t);
     const args = this._args;
     args[A_TIME] = t;
     args[A_CHEST] = stride === 1 ? 1.0 : Math.min(1.0, 2.0 * b);
     args[A_BELLY] = stride === 1 ? 1.0 : Math.min(1.0, 2.0 * (1.0 - b));
     const shape = this._shape;
-    if (stride === 2 && this._balances === null && shape.inner <= 4) {
+    if (stride === 2 && ramp !== null && shape.inner <= 4) {
       // the per-frame path: one kernel per kind
       const kernel = shape.code === PIECEWISE ? piecewise : shape.code === SINE ? sine : spline;
       for (let i = 0; i < n; i += CHUNK) {
@@ -967,7 +1383,7 @@ export class BreatherBatch {
         kernel(out, i, to, args, this._start, this._period, this._inv, lo, span, this._anchor, shape.table);
       }
     } else {
-      const balances = stride === 1 ? null : this._balances;
+      const balances = stride === 1 || ramp !== null ? null : this._balancesAt(t);
       for (let i = 0; i < n; i += CHUNK) {
         evaluate(
           out,

@@ -26,10 +26,14 @@ import {
   Pattern,
   PatternError,
   TARGETS,
+  Utterance,
   affect,
+  affectAt,
   gestures,
   loadPattern,
+  loadUtterance,
   noise,
+  utteranceFromText,
   type Transition,
 } from "../src/node.js";
 import * as respira from "../src/node.js";
@@ -1297,4 +1301,340 @@ describe("bad input", () => {
     expect(respira.BreatherBatch).toBe(BreatherBatch);
     expect([...respira.BATCH_KINDS]).toEqual(["linear", "sine", "keyframe", "spline"]);
   });
+});
+
+// ----- speak, blendTo, setBalance -----------------------------------------------------------
+
+const WORDS = ["hello", "there,", "how", "are", "you", "doing", "today?", "fine.", "breathing", "slowly"];
+
+/** What a Breather's setRate / setDepth address (what a batch's rates and depths read), through its private stack. */
+function stackOf(b: Breather): { layer: Layer; rate: number; depth(t: number): [number, number] }[] {
+  return (b as unknown as { _stack: { layer: Layer; rate: number; depth(t: number): [number, number] }[] })
+    ._stack;
+}
+function ratesOf(breathers: Breather[]): number[] {
+  return breathers.map((b) => [...stackOf(b)].reverse().find((e) => e.layer.cycle.relative)!.rate);
+}
+function depthsOf(breathers: Breather[]): number[] {
+  return breathers.flatMap((b) =>
+    [...stackOf(b)]
+      .reverse()
+      .find((e) => e.layer.cycle.kind !== "hold")!
+      .depth(b.time),
+  );
+}
+
+function assertAllSame(batch: BreatherBatch, breathers: Breather[]): void {
+  assertSame(batch, breathers);
+  expect(
+    differences(
+      "balance",
+      batch.balance(),
+      breathers.map((b) => b.balance()),
+    ),
+  ).toEqual([]);
+  expect(differences("rates", batch.rates, ratesOf(breathers))).toEqual([]);
+  expect(differences("depths", batch.depths(), depthsOf(breathers))).toEqual([]);
+}
+
+function solosOf(batch: BreatherBatch): number[] {
+  const solos = (batch as unknown as { _solos: Map<number, Breather> | null })._solos;
+  return solos === null ? [] : [...solos.keys()].sort((a, b) => a - b);
+}
+
+const utterances: fc.Arbitrary<Utterance> = fc.oneof(
+  fc
+    .tuple(fc.array(fc.constantFrom(...WORDS), { minLength: 1, maxLength: 8 }), real(2.0, 8.0))
+    .map(([words, rate]) => utteranceFromText(words.join(" "), rate)),
+  fc
+    .array(fc.tuple(fc.constantFrom(...WORDS), real(0.0, 2.0), real(0.0, 1.0)), {
+      minLength: 1,
+      maxLength: 6,
+    })
+    .map((words) => {
+      let start = 0;
+      return loadUtterance({
+        // in milliseconds: a Breather advanced by a phase shift counts the words from a later
+        // time, and durations like 5e-324 would end at once there but not at the batch's time
+        words: words.map(([text, gap, duration]) => {
+          start += Math.round(gap * 1000) / 1000;
+          return { text, start, duration: Math.round(duration * 1000) / 1000 };
+        }),
+      });
+    }),
+);
+
+const blendTargets: fc.Arbitrary<Pattern> = fc.oneof(
+  fc.tuple(real(-1, 1), real(-1, 1)).map(([v, a]) => affectAt(v, a)),
+  fc
+    .record({
+      cycle: cycles.filter((c) => c["kind"] === "linear" || c["kind"] === "sine"),
+      irregularity: fc.constantFrom(0.0, 0.2),
+      layerBalance: fc.option(fraction, { nil: null }),
+      balance: fc.option(fraction, { nil: null }),
+      rate: real(4.0, 60.0),
+    })
+    .map((r) => patternOf(r.cycle, r)),
+);
+
+type StackCommand =
+  | Command
+  | { kind: "balance"; sel: number[]; values: number[]; ramp: number }
+  | { kind: "speak"; sel: number[]; utterance: Utterance; pause: number; maxGroup: number | null }
+  | { kind: "blend"; sel: number[]; pattern: Pattern; seconds: number };
+
+const stackCommands = (n: number): fc.Arbitrary<StackCommand> =>
+  fc
+    .tuple(
+      fc
+        .uniqueArray(fc.integer({ min: 0, max: n - 1 }), { minLength: 1, maxLength: n })
+        .map((s) => [...s].sort((a, b) => a - b)),
+      fc.constantFrom("rate", "balance", "speak", "blend"),
+    )
+    .chain(([sel, kind]): fc.Arbitrary<StackCommand> => {
+      if (kind === "rate") return commands(n);
+      if (kind === "balance") {
+        return fc
+          .tuple(
+            fc.array(fraction, { minLength: sel.length, maxLength: sel.length }),
+            fc.oneof(fc.constantFrom(0.05, 1.0), real(0.05, 5.0)),
+          )
+          .map(([values, ramp]) => ({ kind: "balance", sel, values, ramp }));
+      }
+      if (kind === "speak") {
+        return fc
+          .tuple(
+            utterances,
+            fc.oneof(fc.constant(0.25), real(0.05, 1.0)),
+            fc.option(real(0.5, 8.0), { nil: null }),
+          )
+          .map(([utterance, pause, maxGroup]) => ({ kind: "speak", sel, utterance, pause, maxGroup }));
+      }
+      return fc
+        .tuple(blendTargets, real(0.05, 20.0))
+        .map(([pattern, seconds]) => ({ kind: "blend", sel, pattern, seconds }));
+    });
+
+function commandAll(batch: BreatherBatch, breathers: Breather[], command: StackCommand): void {
+  if (command.kind === "rate" || command.kind === "depth") {
+    commandBoth(batch, breathers, command);
+  } else if (command.kind === "balance") {
+    batch.setBalance(command.values, command.ramp, { where: command.sel });
+    command.sel.forEach((i, j) => breathers[i].setBalance(command.values[j], command.ramp));
+  } else if (command.kind === "speak") {
+    const { utterance, pause, maxGroup } = command;
+    batch.speak(utterance, { pause, maxGroup, where: command.sel });
+    for (const i of command.sel) breathers[i].speak(utterance, { pause, maxGroup });
+  } else {
+    batch.blendTo(command.pattern, command.seconds, { where: command.sel });
+    for (const i of command.sel) breathers[i].blendTo(command.pattern, command.seconds);
+  }
+}
+
+const stackScenarios = (phased: boolean) =>
+  scenarios(phased).chain((s) =>
+    fc
+      .array(
+        fc.tuple(
+          fc.oneof(real(0.0, 0.5), real(0.0, 10.0), fc.constant(0.0), fc.constant(1 / 60)),
+          fc.option(stackCommands(s.n), { nil: null }),
+        ),
+        { minLength: 1, maxLength: 30 },
+      )
+      .map((steps) => ({ ...s, stackSteps: steps })),
+  );
+
+describe("speak, blendTo and setBalance: a batch still equals as many Breathers", () => {
+  it("over random commands (setRate, setDepth, setBalance, speak, blendTo) and step sizes", () => {
+    fc.assert(
+      fc.property(stackScenarios(false), (s) => {
+        const [batch, breathers] = twins(s.pattern, s.n, s.rates, s.depths, s.seeds, null, s.balance);
+        for (const [dt, command] of s.stackSteps) {
+          if (command !== null) {
+            commandAll(batch, breathers, command);
+            assertAllSame(batch, breathers);
+          }
+          stepBoth(batch, breathers, dt);
+          assertAllSame(batch, breathers);
+        }
+      }),
+      { numRuns: 120 },
+    );
+  });
+
+  it("started at their phases", () => {
+    fc.assert(
+      fc.property(stackScenarios(true), (s) => {
+        const [batch, breathers] = twins(s.pattern, s.n, s.rates, s.depths, s.seeds, s.phases, s.balance);
+        for (const [dt, command] of s.stackSteps) {
+          if (command !== null) commandAll(batch, breathers, command);
+          stepBoth(batch, breathers, dt);
+          assertAllSame(batch, breathers);
+        }
+      }),
+      { numRuns: 60 },
+    );
+  });
+
+  it("a speaker returns to the arrays when its speech is over", () => {
+    const pattern = patternOf(cycleOf("spline", 0.3, 0.2), { irregularity: 0.3 });
+    const [batch, breathers] = twins(
+      pattern,
+      5,
+      [12, 15, 20, 25, 30],
+      range(5).map((): Pair => [0.1, 0.4]),
+      range(5),
+      null,
+      0.3,
+    );
+    for (let i = 0; i < 100; i++) stepBoth(batch, breathers, 1 / 60);
+    const utterance = utteranceFromText("One short phrase, and then another one.");
+    commandBoth(batch, breathers, {
+      kind: "depth",
+      sel: [1],
+      lows: [0.2],
+      highs: [0.5],
+      transition: IMMEDIATE,
+      ramp: 3.0,
+    });
+    commandAll(batch, breathers, { kind: "speak", sel: [1, 3], utterance, pause: 0.25, maxGroup: null });
+    commandAll(batch, breathers, { kind: "balance", sel: [3, 4], values: [0.8, 0.1], ramp: 2.0 });
+    expect(solosOf(batch)).toEqual([1, 3]);
+    const start = batch.time;
+    for (let i = 0; i < 60 * 20; i++) {
+      stepBoth(batch, breathers, 1 / 60);
+      assertAllSame(batch, breathers);
+      if (batch.time > start + utterance.end + 0.1) expect(solosOf(batch)).toEqual([]);
+    }
+    expect(solosOf(batch)).toEqual([]);
+  });
+
+  it("a blended breather stays on its own, the others in the arrays", () => {
+    const [batch, breathers] = twins(
+      affect("neutral"),
+      4,
+      [15, 15, 15, 15],
+      range(4).map((): Pair => [0.05, 0.25]),
+      range(4),
+    );
+    const target = affectAt(0.6, 0.9);
+    commandAll(batch, breathers, { kind: "blend", sel: [2], pattern: target, seconds: 6.0 });
+    for (let i = 0; i < 60 * 30; i++) {
+      stepBoth(batch, breathers, 1 / 60);
+      assertAllSame(batch, breathers);
+    }
+    expect(solosOf(batch)).toEqual([2]);
+    expect(batch.rates[2]).toBe(target.layers[0].rate);
+  });
+
+  it("one balance for all glides like a Breather's and keeps the per-frame kernel's buffers", () => {
+    const [batch, breathers] = twins(
+      affect("neutral"),
+      3,
+      [15, 20, 30],
+      range(3).map((): Pair => [0.05, 0.25]),
+      range(3),
+    );
+    batch.setBalance(0.9, 2.0);
+    for (const b of breathers) b.setBalance(0.9, 2.0);
+    const out = new Float32Array(6);
+    for (let i = 0; i < 200; i++) {
+      stepBoth(batch, breathers, 1 / 60);
+      assertAllSame(batch, breathers);
+      batch.weights(out);
+      expect(differences("weights (Float32Array)", out, weightsOf(breathers), 1e-7)).toEqual([]);
+    }
+    expect((batch as unknown as { _balances: unknown })._balances).toBeNull(); // still one Ramp
+  });
+});
+
+describe("speak, blendTo and setBalance: bad input", () => {
+  const utterance = utteranceFromText("One short phrase, and then another one.");
+  const origin = affectAt(0, 0);
+  type Both = (b: Breather | BreatherBatch) => void;
+  const bad: [string, Both][] = [
+    ["setBalance(1.5)", (b) => b.setBalance(1.5)],
+    ["setBalance(NaN)", (b) => b.setBalance(NaN)],
+    ['setBalance("left")', (b) => b.setBalance("left" as unknown as number)],
+    ["setBalance(true)", (b) => b.setBalance(true as unknown as number)],
+    ["setBalance(0.3, 0)", (b) => b.setBalance(0.3, 0.0)],
+    ["setBalance(0.3, Infinity)", (b) => b.setBalance(0.3, Infinity)],
+    ['speak("hello")', (b) => b.speak("hello" as unknown as Utterance)],
+    ["speak(u, {pause: 0})", (b) => b.speak(utterance, { pause: 0.0 })],
+    ['speak(u, {pause: "x"})', (b) => b.speak(utterance, { pause: "x" as unknown as number })],
+    ["speak(u, {maxGroup: 61})", (b) => b.speak(utterance, { maxGroup: 61 })],
+    ['blendTo("panic", 2)', (b) => b.blendTo("panic" as unknown as Pattern, 2.0)],
+    ["blendTo(origin, 0)", (b) => b.blendTo(origin, 0.0)],
+    ["blendTo(origin, 601)", (b) => b.blendTo(origin, 601)],
+    ["blendTo(origin, null)", (b) => b.blendTo(origin, null as unknown as number)],
+    ['blendTo(affect("pain"), 2)', (b) => b.blendTo(affect("pain"), 2.0)],
+    ['blendTo(affect("joy"), 2)', (b) => b.blendTo(affect("joy"), 2.0)],
+  ];
+  for (const [name, call] of bad) {
+    it(`${name}: the Breather's message, one line; the batch unchanged`, () => {
+      let expected: unknown = null;
+      try {
+        call(new Breather(LINEAR));
+      } catch (error) {
+        expected = error;
+      }
+      expect(expected).toBeInstanceOf(CommandError);
+      const message = (expected as Error).message;
+      expect(message).not.toContain("\n");
+      const make = () => new BreatherBatch(LINEAR, 4, { rates: linspace(10, 30, 4) });
+      const batch = make();
+      const twin = make();
+      batch.update(1.3);
+      twin.update(1.3);
+      let caught: unknown = null;
+      try {
+        call(batch);
+      } catch (error) {
+        caught = error;
+      }
+      expect(caught).toBeInstanceOf(CommandError);
+      expect((caught as Error).message).toBe(message);
+      expect(solosOf(batch)).toEqual([]);
+      for (let i = 0; i < 50; i++) {
+        batch.update(0.1);
+        twin.update(0.1);
+        expect([...batch.weights()]).toEqual([...twin.weights()]);
+      }
+    });
+  }
+
+  const selections: [string, (b: BreatherBatch) => void, string][] = [
+    [
+      "setBalance([0.2, 0.3])",
+      (b) => b.setBalance([0.2, 0.3]),
+      "balance: an array of shape (2,) is not a number or an array of shape (4,)",
+    ],
+    [
+      "setBalance([0.2, 1.3], {where: [0, 2]})",
+      (b) => b.setBalance([0.2, 1.3], 1.0, { where: [0, 2] }),
+      "balance[1]: 1.3 is outside [0, 1]",
+    ],
+    [
+      "setBalance(0.2, {where: [5]})",
+      (b) => b.setBalance(0.2, 1.0, { where: [5] }),
+      "where[0]: 5 is outside [0, 3]",
+    ],
+    [
+      "speak(u, {where: [0, 0]})",
+      (b) => b.speak(utterance, { where: [0, 0] }),
+      "where: an index appears more than once",
+    ],
+    [
+      "blendTo(origin, 2, {where: [true]})",
+      (b) => b.blendTo(origin, 2.0, { where: [true] }),
+      "where: a mask of shape (1,) is not of shape (4,)",
+    ],
+  ];
+  for (const [name, call, message] of selections) {
+    it(`${name} → ${message}`, () => {
+      const batch = new BreatherBatch(LINEAR, 4, { rates: linspace(10, 30, 4) });
+      expect(() => call(batch)).toThrow(new CommandError(message));
+      expect(solosOf(batch)).toEqual([]);
+    });
+  }
 });

@@ -586,9 +586,11 @@ def utterances(draw):
         words = draw(st.lists(st.sampled_from(WORDS), min_size=1, max_size=8))
         return respira.utterance_from_text(" ".join(words), rate=draw(st.floats(2.0, 8.0)))
     count = draw(st.integers(1, 6))
-    gaps = draw(st.lists(st.floats(0.0, 2.0), min_size=count, max_size=count))
-    durations = draw(st.lists(st.floats(0.0, 1.0), min_size=count, max_size=count))
-    starts = list(np.cumsum(gaps))
+    # in milliseconds: a Breather advanced by a phase shift counts the words from a later time,
+    # and durations like 5e-324 would end at once there but not at the batch's time
+    gaps = draw(st.lists(st.integers(0, 2000), min_size=count, max_size=count))
+    durations = [d / 1000 for d in draw(st.lists(st.integers(0, 1000), min_size=count, max_size=count))]
+    starts = list(np.cumsum(gaps) / 1000)
     return respira.load_utterance(
         {
             "words": [
