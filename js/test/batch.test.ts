@@ -601,7 +601,10 @@ function walk(dir: string): string[] {
   return out;
 }
 
-/** The case's pattern when a batch can play the case (one looping relative breathing layer; only updates, samples, set_rate and set_depth; no refused step), else null. */
+/** The commands a batch takes (with `where`), as a vector's steps name them. */
+const BATCH_COMMANDS = ["set_rate", "set_depth", "set_balance", "speak", "blend_to"];
+
+/** The case's pattern when a batch can play the case (one looping relative breathing layer; only updates, samples and {@link BATCH_COMMANDS}; no refused step), else null. */
 function inScope(c: VectorCase): Pattern | null {
   if (
     !c.steps.every(
@@ -609,8 +612,7 @@ function inScope(c: VectorCase): Pattern | null {
         s.error === undefined &&
         (s.update !== undefined ||
           s.sample !== undefined ||
-          s.command === "set_rate" ||
-          s.command === "set_depth"),
+          (s.command !== undefined && BATCH_COMMANDS.includes(s.command))),
     )
   ) {
     return null;
@@ -685,6 +687,24 @@ function playBoth(c: VectorCase, pattern: Pattern, tolerance: number): string[] 
       if (step.command === "set_rate") {
         batch.setRate(step["rate"] as number, transition);
         for (const b of breathers) b.setRate(step["rate"] as number, transition);
+      } else if (step.command === "set_balance") {
+        const ramp = step["ramp"] as number | undefined;
+        batch.setBalance(step["balance"] as number, ramp);
+        for (const b of breathers) b.setBalance(step["balance"] as number, ramp);
+      } else if (step.command === "speak") {
+        const utterance = loadUtterance(step["utterance"]);
+        const options: { pause?: number; maxGroup?: number | null } = {};
+        if ("pause" in step) options.pause = step["pause"] as number;
+        if ("max_group" in step) options.maxGroup = step["max_group"] as number | null;
+        batch.speak(utterance, options);
+        for (const b of breathers) b.speak(utterance, options);
+      } else if (step.command === "blend_to") {
+        const target =
+          "pattern" in step
+            ? loadPattern(step["pattern"], LIB)
+            : affectAt(step["valence"] as number, step["arousal"] as number);
+        batch.blendTo(target, step["seconds"] as number);
+        for (const b of breathers) b.blendTo(target, step["seconds"] as number);
       } else {
         const [low, high] = step["depth"] as Pair;
         const ramp = step["ramp"] as number | undefined;
@@ -709,13 +729,22 @@ for (const file of walk(VECTORS)) {
 }
 
 describe("spec/vectors in the batch's scope, played by a batch of 4 copies and by 4 Breathers", () => {
-  it("covers the in-scope cases (54 when written: cycles, time, params, boundaries, irregularity, presets)", () => {
-    expect(inScopeCases.length).toBeGreaterThanOrEqual(50);
+  it("covers the in-scope cases (cycles, time, params, boundaries, irregularity, presets, speech, blend)", () => {
+    expect(inScopeCases.length).toBeGreaterThanOrEqual(60);
     const areas = new Set(inScopeCases.map(([rel]) => rel.split("/")[0]));
-    for (const area of ["cycles", "time", "params", "boundaries", "irregularity", "presets"])
+    for (const area of [
+      "cycles",
+      "time",
+      "params",
+      "boundaries",
+      "irregularity",
+      "presets",
+      "speech",
+      "blend",
+    ])
       expect(areas).toContain(area);
-    expect(inScopeCases.some(([, c]) => c.steps.some((s) => s.command === "set_rate"))).toBe(true);
-    expect(inScopeCases.some(([, c]) => c.steps.some((s) => s.command === "set_depth"))).toBe(true);
+    for (const command of BATCH_COMMANDS)
+      expect(inScopeCases.some(([, c]) => c.steps.some((s) => s.command === command))).toBe(true);
   });
   for (const [rel, c, pattern, tolerance] of inScopeCases) {
     it(`${rel}: ${c.description}`, () => {
