@@ -5,6 +5,7 @@ of the file, the degenerate cases, the simulation of two sets and the command en
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import math
 from pathlib import Path
@@ -546,3 +547,26 @@ def test_simulate_then_analyze_with_outputs(tmp_path, capsys):
     assert "Table 3. The preset sets compared per state" in (out_dir / "report.md").read_text(
         encoding="utf-8"
     )
+
+
+def test_mann_whitney_is_not_run_where_no_exact_p_could_be_below_alpha():
+    # 3 + 3: the exact test's smallest two-sided p is 2/C(6, 3) = 0.1; the normal approximation
+    # would say 0.043 for these (a review found it reported as significant)
+    first, second = (
+        (("a", "b", "c"), np.array([-1.0, 1.0, 1.0])),
+        (("d", "e", "f"), np.array([4.0, 2.0, 2.0])),
+    )
+    small = compare.compare_between("anger", first, second)
+    assert compare.mann_whitney(first[1], second[1]).p < 0.05
+    assert stats.mannwhitneyu(second[1], first[1], method="exact").pvalue == pytest.approx(0.1)
+    assert small.test == "" and "smallest exact two-sided p is 0.1" in small.reason
+    assert not small.significant(0.05)
+    # 4 + 4: 2/C(8, 4) = 0.029 < 0.05, so the rank test runs (forced: these pass normality)
+    rank = dataclasses.replace(compare.DEFAULTS, test="wilcoxon")
+    four = compare.compare_between(
+        "anger",
+        (("a",) * 4, np.array([-1.0, 1.0, 1.0, 0.0])),
+        (("b",) * 4, np.array([4.0, 2.0, 2.0, 3.0])),
+        rank,
+    )
+    assert four.test == "mann-whitney" and math.isfinite(four.p)

@@ -258,6 +258,13 @@ def compare_between(
             test, reason = "", "Welch's t-test not computable (no variance in either set)"
     if test == "mann-whitney" and not math.isfinite(mw.p):
         test, reason = "", "every difference is the same in both sets: nothing to test"
+    elif test == "mann-whitney" and (least := 2.0 / math.comb(n1 + n2, n1)) >= settings.alpha:
+        # the normal approximation would report p < α where the exact test cannot (3 + 3: 0.1)
+        test, reason = (
+            "",
+            f"too few participants for the Mann–Whitney test (n = {n1} and {n2}: its smallest exact "
+            f"two-sided p is {least:.3g}, not below {settings.alpha:g})",
+        )
     statistic = df = p = r = NAN
     r_n = 0
     if test == "welch":

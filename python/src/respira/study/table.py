@@ -475,7 +475,8 @@ def sets_footnotes(comparison) -> list[str]:
     else:
         notes += [
             "wWelch's t-test of the two samples of d; r = √(t²/(t²+df)) with Welch's df.",
-            "uMann–Whitney U test of the two samples of d (normality rejected in a set); r = |Z|/√N, "
+            "uMann–Whitney U test of the two samples of d (normality rejected, or not computable, in a "
+            "set); r = |Z|/√N, "
             "N = both sets' participants.",
         ]
     why = [f"{_name(r.state)}: {r.reason}." for r in c.results if sets_noted(r)]
