@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -64,6 +66,11 @@ def cycle_of(kind: str, pause_in: float = 0.0, pause_ex: float = 0.0) -> dict:
 def twins(pattern: Pattern, n: int, rates, depths, seeds, phases=None, balance: float = 0.5):
     """A batch and the n Breathers it must equal (Breather i advanced by its phase shift)."""
     batch = BreatherBatch(pattern, n, rates=rates, depths=depths, seeds=seeds, phases=phases, balance=balance)
+    return batch, breathers_of(pattern, n, rates, depths, seeds, phases, balance)
+
+
+def breathers_of(pattern: Pattern, n: int, rates, depths, seeds, phases=None, balance: float = 0.5):
+    """The n Breathers breathers 0…n−1 of a batch must equal."""
     layer = pattern.layers[0]
     cycle = layer.cycle
     breathers = []
@@ -77,7 +84,7 @@ def twins(pattern: Pattern, n: int, rates, depths, seeds, phases=None, balance: 
                 period *= 1.0 + layer.irregularity * noise(int(seeds[i]), 0, 0, 0)
             b.update(phases[i] * (period + cycle.post_inspiratory_pause + cycle.post_expiratory_pause))
         breathers.append(b)
-    return batch, breathers
+    return breathers
 
 
 def assert_same(batch: BreatherBatch, breathers: list[Breather], weights: bool = True) -> None:
@@ -796,3 +803,109 @@ def test_a_blended_breather_stays_on_its_own_and_the_others_in_the_arrays():
         assert_all_same(batch, breathers)
     assert list(batch._solo) == [2]
     assert batch.rates[2] == target.layers[0].rate
+
+
+# ----- the conformance vectors in the batch's scope (as js/test/batch.test.ts plays them) ---
+VECTORS = Path(__file__).resolve().parents[2] / "spec" / "vectors"
+BATCH_COMMANDS = ("set_rate", "set_depth", "set_balance", "speak", "blend_to")
+
+
+def in_scope(case: dict) -> Pattern | None:
+    """The case's pattern when a batch can play it (one looping relative breathing layer; only
+    updates, samples and the batch's commands; no refused step), else None."""
+    if not all(
+        "error" not in s and ("update" in s or "sample" in s or s.get("command") in BATCH_COMMANDS)
+        for s in case["steps"]
+    ):
+        return None
+    pattern = load_pattern(case["input"]["pattern"], respira.gestures())
+    if len(pattern.layers) != 1:
+        return None
+    layer = pattern.layers[0]
+    ok = layer.cycle.kind in KINDS and layer.cycle.relative and layer.repeat == INFINITE
+    return pattern if ok else None
+
+
+def vector_cases() -> list[tuple[str, dict, Pattern, float]]:
+    out = []
+    for path in sorted(VECTORS.glob("*/**/*.json")):
+        name = path.relative_to(VECTORS).as_posix()
+        if name.startswith("validation/"):
+            continue
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        for case in doc["cases"]:
+            pattern = in_scope(case)
+            if pattern is not None:
+                out.append((name, case, pattern, doc.get("tolerance") or TOL))
+    return out
+
+
+VECTOR_CASES = vector_cases()
+
+
+def test_the_vectors_in_scope_cover_every_command():
+    assert len(VECTOR_CASES) >= 60
+    areas = {name.split("/")[0] for name, *_ in VECTOR_CASES}
+    assert {"cycles", "time", "params", "boundaries", "irregularity", "presets", "speech", "blend"} <= areas
+    for command in BATCH_COMMANDS:
+        assert any(s.get("command") == command for _, c, *_ in VECTOR_CASES for s in c["steps"])
+
+
+@pytest.mark.parametrize(("name", "case", "pattern", "tolerance"), VECTOR_CASES, ids=lambda x: str(x)[:80])
+def test_a_vector_played_by_a_batch_of_copies(name, case, pattern, tolerance):
+    layer = pattern.layers[0]
+    seed = case["input"].get("seed", 0)
+    balance = case["input"].get("balance", 0.5)
+    lo, hi = layer.depth
+    flat = not lo < hi  # a flat keyframe cycle: only its own depth (v, v) is allowed
+    rates = [layer.rate, layer.rate, layer.rate, min(120.0, layer.rate * 1.3)]
+    depths = [(lo, hi)] * 3 + [(lo, hi) if flat else (lo / 2, (hi + 1) / 2)]
+    seeds = [seed, (seed + 1) % 2**32, (seed + 2) % 2**32, (seed + 3) % 2**32]
+    phases = [0.0, 0.37, 0.81, 0.5]
+    batch = BreatherBatch(
+        pattern, 4, rates=rates, depths=None if flat else depths, seeds=seeds, phases=phases, balance=balance
+    )
+    breathers = breathers_of(pattern, 4, rates, depths, seeds, phases, balance)
+    samples = 0
+    for step in case["steps"]:
+        if "update" in step:
+            dts = step["update"] if isinstance(step["update"], list) else [step["update"]]
+            for _ in range(step.get("count", 1)):
+                for dt in dts:
+                    batch.update(dt)
+                    for b in breathers:
+                        b.update(dt)
+        elif "sample" in step:
+            assert_same(batch, breathers)
+            want = case["expect"][samples]
+            samples += 1
+            w = batch.weights()[0]
+            got = [batch.time, batch.volume()[0], w[0], w[1]]
+            expect = [
+                want["time"],
+                want["volume"],
+                want["weights"]["breathChest"],
+                want["weights"]["breathBelly"],
+            ]
+            np.testing.assert_allclose(got, expect, rtol=0, atol=min(tolerance, TOL))
+        else:
+            command = step["command"]
+            transition = step.get("transition", AT_CYCLE_END)
+            for target in (batch, *breathers):
+                if command == "set_rate":
+                    target.set_rate(step["rate"], transition)
+                elif command == "set_depth":
+                    target.set_depth(*step["depth"], transition, step.get("ramp", 0.5))
+                elif command == "set_balance":
+                    target.set_balance(step["balance"], step.get("ramp", 1.0))
+                elif command == "speak":
+                    options = {k: step[k] for k in ("pause", "max_group") if k in step}
+                    target.speak(respira.load_utterance(step["utterance"]), **options)
+                else:
+                    to = (
+                        load_pattern(step["pattern"], respira.gestures())
+                        if "pattern" in step
+                        else respira.affect_at(step["valence"], step["arousal"])
+                    )
+                    target.blend_to(to, step["seconds"])
+    assert samples == len(case["expect"])
