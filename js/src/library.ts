@@ -133,16 +133,25 @@ export function applyPresets(
   const problems: string[] = [];
   for (const key of Object.keys(setDoc))
     if (!SET_KEYS.has(key)) problems.push(`presets.${key}: not a field of a preset set`);
-  const name = get(setDoc, "name");
+  const name = get(setDoc, "name", null);
   if (typeof name !== "string" || name === "") problems.push(`presets.name: ${show(name)} is not a name`);
-  const base = get(setDoc, "base");
+  const base = get(setDoc, "base", null);
   if (base !== DEFAULT_PRESETS) problems.push(`presets.base: ${show(base)} is not ${DEFAULT_PRESETS}`);
   let extra = get(setDoc, "gestures", {});
   if (!isObject(extra)) {
     problems.push(`presets.gestures: expected an object, got ${show(extra)}`);
     extra = {};
   }
-  let changes = get(setDoc, "changes");
+  const kept: RawObject = {};
+  for (const [gesture, value] of Object.entries(extra as RawObject)) {
+    if (isObject(value) && Array.isArray(get(value, "layers"))) kept[gesture] = value;
+    else
+      problems.push(
+        `presets.gestures.${gesture}: expected an object with a list of layers, got ${show(value)}`,
+      );
+  }
+  extra = kept;
+  let changes = get(setDoc, "changes", null);
   if (!isObject(changes)) {
     problems.push(`presets.changes: expected an object, got ${show(changes)}`);
     changes = {};
@@ -171,7 +180,11 @@ export function applyPresets(
     if (!Array.isArray(sources) || sources.length === 0 || !sources.every((x) => typeof x === "string"))
       problems.push(`${path}.sources: a change needs its sources (a list of source ids)`);
     const raw = field(states, state, "states") as RawObject;
-    for (const key of ["pattern", "event"]) if (has(change, key)) raw[key] = clone(change[key]);
+    for (const key of ["pattern", "event"]) {
+      if (!has(change, key)) continue;
+      if (isObject(change[key])) raw[key] = clone(change[key]);
+      else problems.push(`${path}.${key}: expected a pattern object, got ${show(change[key])}`);
+    }
     const stimulus = get(change, "stimulus", {});
     if (!isObject(stimulus)) {
       problems.push(`${path}.stimulus: expected an object, got ${show(stimulus)}`);
@@ -179,12 +192,50 @@ export function applyPresets(
     }
     const stim = field(stimuli, state, "study.states") as RawObject;
     for (const [key, value] of Object.entries(stimulus)) {
-      if (!STIMULUS_KEYS.has(key)) problems.push(`${path}.stimulus.${key}: not a field of a stimulus`);
-      else stim[key] = clone(value);
+      if (!STIMULUS_KEYS.has(key)) {
+        problems.push(`${path}.stimulus.${key}: not a field of a stimulus`);
+        continue;
+      }
+      const wrong = stimulusProblems(`${path}.stimulus.${key}`, key, value);
+      problems.push(...wrong);
+      if (wrong.length === 0) stim[key] = clone(value);
     }
   }
   if (problems.length) throw new PatternError(problems);
   return [affectsOut, studyOut];
+}
+
+const FACE_TIMINGS = ["constant", "event", "gesture"];
+
+function isNumber(value: unknown): value is number {
+  return typeof value === "number" && Number.isFinite(value);
+}
+
+/** What is wrong with one stimulus field of an overlay (study.schema.json's rules). */
+function stimulusProblems(path: string, key: string, value: unknown): string[] {
+  if (key === "duration" && !(isNumber(value) && value > 0 && value <= 3600))
+    return [`${path}: ${show(value)} is not a length in (0, 3600] s`];
+  if (key === "event_time" && !(isNumber(value) && value >= 0))
+    return [`${path}: ${show(value)} is not a time ≥ 0 s`];
+  if (key === "still" && !(Array.isArray(value) && value.every((x) => typeof x === "string" && x !== "")))
+    return [`${path}: expected a list of layer names, got ${show(value)}`];
+  if (key === "face") {
+    if (!isObject(value)) return [`${path}: expected an object (preset, weight, timing), got ${show(value)}`];
+    const out = Object.keys(value)
+      .filter((k) => !["preset", "weight", "timing"].includes(k))
+      .map((k) => `${path}.${k}: not a field of a face`);
+    const preset = get(value, "preset", null);
+    const weight = get(value, "weight", null);
+    const timing = get(value, "timing", null);
+    if (!(typeof preset === "string" && preset !== ""))
+      out.push(`${path}.preset: ${show(preset)} is not a preset name`);
+    if (!(isNumber(weight) && weight >= 0 && weight <= 1))
+      out.push(`${path}.weight: ${show(weight)} is not a weight in [0, 1]`);
+    if (!FACE_TIMINGS.includes(timing as string))
+      out.push(`${path}.timing: ${show(timing)} is not one of ${FACE_TIMINGS.join(", ")}`);
+    return out;
+  }
+  return [];
 }
 
 function checkStill(name: string, still: unknown, pattern: Pattern, event: Pattern | null): string[] {
@@ -332,6 +383,11 @@ export function loadLibrary(affectsDoc: unknown, studyDoc: unknown, setDoc?: unk
     }
     if ((event === null) !== !has(stim, "event_time")) {
       problems.push(`study.states.${name}: an event needs an event_time, and only then`);
+    } else if (event !== null && !((stim["event_time"] as number) < (stim["duration"] as number))) {
+      problems.push(
+        `study.states.${name}.event_time: ${show(stim["event_time"])} is not before the video's ` +
+          `end (${show(stim["duration"])} s)`,
+      );
     }
     const face = field(stim, "face", `study.states.${name}`) as RawObject;
     const still = get(stim, "still", []);

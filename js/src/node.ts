@@ -41,10 +41,14 @@ export function readLibrary(dir: string = specDir(), presets: string = DEFAULT_P
   checkPresets(presets);
   const read = (name: string): unknown => JSON.parse(readFileSync(join(dir, name), "utf8"));
   const overlay = presets === DEFAULT_PRESETS ? undefined : read(join("presets", `${presets}.json`));
-  if (overlay !== undefined && (overlay as { name?: unknown }).name !== presets) {
-    throw new PatternError([
-      `presets.name: ${show((overlay as { name?: unknown }).name)} is not ${presets}, the file's name`,
-    ]);
+  if (overlay !== undefined) {
+    if (typeof overlay !== "object" || overlay === null || Array.isArray(overlay)) {
+      throw new PatternError([`presets: expected an object, got ${show(overlay)}`]);
+    }
+    const name = (overlay as { name?: unknown }).name ?? null;
+    if (name !== presets) {
+      throw new PatternError([`presets.name: ${show(name)} is not ${presets}, the file's name`]);
+    }
   }
   return loadLibrary(read("affects.json"), read("study.json"), overlay);
 }

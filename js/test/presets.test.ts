@@ -111,4 +111,93 @@ describe("preset sets", () => {
       'study.states.surprise.still: "suspensoin" names no layer of the pattern or event',
     );
   });
+
+  // the same overlays, with the same problems, as python/tests/test_presets.py's SHAPES (twins)
+  const SHAPES: [string, (d: Overlay) => void, string[]][] = [
+    [
+      "a gesture that is not an object",
+      (d) => ((d["gestures"] as Record<string, unknown>)["laugh"] = 5),
+      ["presets.gestures.laugh: expected an object with a list of layers, got 5"],
+    ],
+    [
+      "a gesture without layers",
+      (d) => ((d["gestures"] as Record<string, unknown>)["laugh"] = {}),
+      ["presets.gestures.laugh: expected an object with a list of layers, got an object"],
+    ],
+    [
+      "a pattern that is null",
+      (d) => (d.changes["focus"]!["pattern"] = null),
+      ["changes.focus.pattern: expected a pattern object, got null"],
+    ],
+    [
+      "a duration that is text",
+      (d) => ((d.changes["relaxation"]!["stimulus"] as Record<string, unknown>)["duration"] = "x"),
+      ['changes.relaxation.stimulus.duration: "x" is not a length in (0, 3600] s'],
+    ],
+    [
+      "a negative duration",
+      (d) => ((d.changes["sadness"]!["stimulus"] as Record<string, unknown>)["duration"] = -1),
+      ["changes.sadness.stimulus.duration: -1 is not a length in (0, 3600] s"],
+    ],
+    [
+      "a face that is a number",
+      (d) => (d.changes["focus"]!["stimulus"] = { face: 3 }),
+      ["changes.focus.stimulus.face: expected an object (preset, weight, timing), got 3"],
+    ],
+    [
+      "a face with bad fields",
+      (d) =>
+        (d.changes["focus"]!["stimulus"] = {
+          face: { preset: "", weight: 2, timing: "later", size: 1 },
+        }),
+      [
+        "changes.focus.stimulus.face.size: not a field of a face",
+        'changes.focus.stimulus.face.preset: "" is not a preset name',
+        "changes.focus.stimulus.face.weight: 2 is not a weight in [0, 1]",
+        'changes.focus.stimulus.face.timing: "later" is not one of constant, event, gesture',
+      ],
+    ],
+    [
+      "an event time that is text",
+      (d) => ((d.changes["surprise"]!["stimulus"] as Record<string, unknown>)["event_time"] = "2"),
+      ['changes.surprise.stimulus.event_time: "2" is not a time ≥ 0 s'],
+    ],
+    [
+      "no name, base or changes",
+      (d) => {
+        delete d["name"];
+        delete d["base"];
+        delete (d as Record<string, unknown>)["changes"];
+      },
+      [
+        "presets.name: null is not a name",
+        "presets.base: null is not paper2010",
+        "presets.changes: expected an object, got null",
+      ],
+    ],
+  ];
+  for (const [what, change, problems] of SHAPES) {
+    it(`names a misshapen overlay, not a crash: ${what}`, () => {
+      const broken = JSON.parse(JSON.stringify(OVERLAY)) as Overlay;
+      change(broken);
+      let got: readonly string[] = [];
+      try {
+        applyPresets(read("affects.json"), read("study.json"), broken);
+      } catch (error) {
+        expect(error).toBeInstanceOf(PatternError);
+        got = (error as PatternError).problems;
+      }
+      expect(got).toEqual(problems);
+    });
+  }
+
+  it("names an event after the video's end", () => {
+    const late = JSON.parse(JSON.stringify(OVERLAY)) as Overlay;
+    (late.changes["surprise"]!["stimulus"] as Record<string, unknown>)["event_time"] = 12;
+    expect(() => loadLibrary(read("affects.json"), read("study.json"), late)).toThrow(
+      "study.states.surprise.event_time: 12 is not before the video's end (10 s)",
+    );
+  });
 });
+
+type Overlay = Record<string, unknown> & { changes: Record<string, Record<string, unknown>> };

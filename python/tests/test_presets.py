@@ -139,6 +139,56 @@ BROKEN = [
 ]
 
 
+#: The same overlays, with the same problems, are checked in js/test/presets.test.ts (the twins).
+SHAPES = [
+    ("a gesture that is not an object", lambda d: d["gestures"].update(laugh=5),
+     ["presets.gestures.laugh: expected an object with a list of layers, got 5"]),
+    ("a gesture without layers", lambda d: d["gestures"].update(laugh={}),
+     ["presets.gestures.laugh: expected an object with a list of layers, got an object"]),
+    ("a pattern that is null", lambda d: d["changes"]["focus"].update(pattern=None),
+     ["changes.focus.pattern: expected a pattern object, got null"]),
+    ("a duration that is text", lambda d: d["changes"]["relaxation"]["stimulus"].update(duration="x"),
+     ['changes.relaxation.stimulus.duration: "x" is not a length in (0, 3600] s']),
+    ("a negative duration", lambda d: d["changes"]["sadness"]["stimulus"].update(duration=-1),
+     ["changes.sadness.stimulus.duration: -1 is not a length in (0, 3600] s"]),
+    ("a face that is a number", lambda d: d["changes"]["focus"].update(stimulus={"face": 3}),
+     ["changes.focus.stimulus.face: expected an object (preset, weight, timing), got 3"]),
+    ("a face with bad fields", lambda d: d["changes"]["focus"].update(
+        stimulus={"face": {"preset": "", "weight": 2, "timing": "later", "size": 1}}),
+     ["changes.focus.stimulus.face.size: not a field of a face",
+      'changes.focus.stimulus.face.preset: "" is not a preset name',
+      "changes.focus.stimulus.face.weight: 2 is not a weight in [0, 1]",
+      'changes.focus.stimulus.face.timing: "later" is not one of constant, event, gesture']),
+    ("an event time that is text", lambda d: d["changes"]["surprise"]["stimulus"].update(event_time="2"),
+     ['changes.surprise.stimulus.event_time: "2" is not a time ≥ 0 s']),
+    ("no name, base or changes", lambda d: [d.pop(k) for k in ("name", "base", "changes")],
+     ["presets.name: null is not a name", "presets.base: null is not paper2010",
+      "presets.changes: expected an object, got null"]),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("change", "problems"), [b[1:] for b in SHAPES], ids=[b[0] for b in SHAPES])
+def test_a_misshapen_overlay_is_named_not_a_crash(change, problems):
+    with pytest.raises(PatternError) as info:
+        apply(change)
+    assert info.value.problems == problems
+
+
+def test_an_event_after_the_video_is_named(spec_copy):
+    edit_set(spec_copy, lambda d: d["changes"]["surprise"]["stimulus"].update(event_time=12))
+    with pytest.raises(PatternError) as info:
+        respira.affects("respira2026")
+    assert info.value.problems == [
+        "study.states.surprise.event_time: 12 is not before the video's end (10 s)"
+    ]
+
+
+def test_an_overlay_that_is_not_an_object_is_named(spec_copy):
+    (spec_copy / "presets" / "respira2026.json").write_text("[1, 2]", encoding="utf-8")
+    with pytest.raises(PatternError, match=r"presets: expected an object, got \[1, 2\]"):
+        respira.affects("respira2026")
+
+
 @pytest.mark.parametrize(("change", "message"), [b[1:] for b in BROKEN], ids=[b[0] for b in BROKEN])
 def test_a_broken_overlay_names_what_is_wrong(change, message):
     with pytest.raises(PatternError) as info:

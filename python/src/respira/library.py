@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -120,6 +121,12 @@ def apply_presets(affects_doc: dict, study_doc: dict, set_doc: object) -> tuple[
     if not isinstance(extra, dict):
         problems.append(f"presets.gestures: expected an object, got {show(extra)}")
         extra = {}
+    for name, gesture in extra.items():
+        if not isinstance(gesture, dict) or not isinstance(gesture.get("layers"), list):
+            problems.append(
+                f"presets.gestures.{name}: expected an object with a list of layers, got {show(gesture)}"
+            )
+    extra = {k: v for k, v in extra.items() if isinstance(v, dict) and isinstance(v.get("layers"), list)}
     changes = set_doc.get("changes")
     if not isinstance(changes, dict):
         problems.append(f"presets.changes: expected an object, got {show(changes)}")
@@ -143,7 +150,9 @@ def apply_presets(affects_doc: dict, study_doc: dict, set_doc: object) -> tuple[
             problems.append(f"{path}.sources: a change needs its sources (a list of source ids)")
         raw = affects_out["states"][name]
         for key in ("pattern", "event"):
-            if key in change:
+            if key in change and not isinstance(change[key], dict):
+                problems.append(f"{path}.{key}: expected a pattern object, got {show(change[key])}")
+            elif key in change:
                 raw[key] = copy.deepcopy(change[key])
         stimulus = change.get("stimulus", {})
         if not isinstance(stimulus, dict):
@@ -152,11 +161,44 @@ def apply_presets(affects_doc: dict, study_doc: dict, set_doc: object) -> tuple[
         for key, value in stimulus.items():
             if key not in STIMULUS_KEYS:
                 problems.append(f"{path}.stimulus.{key}: not a field of a stimulus")
-            else:
+                continue
+            wrong = _stimulus_problems(f"{path}.stimulus.{key}", key, value)
+            problems += wrong
+            if not wrong:
                 study_out["states"][name][key] = copy.deepcopy(value)
     if problems:
         raise PatternError(problems)
     return affects_out, study_out
+
+
+FACE_TIMINGS = ("constant", "event", "gesture")
+
+
+def _number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _stimulus_problems(path: str, key: str, value: object) -> list[str]:
+    """What is wrong with one stimulus field of an overlay (study.schema.json's rules)."""
+    if key == "duration" and not (_number(value) and 0 < value <= 3600):
+        return [f"{path}: {show(value)} is not a length in (0, 3600] s"]
+    if key == "event_time" and not (_number(value) and value >= 0):
+        return [f"{path}: {show(value)} is not a time ≥ 0 s"]
+    if key == "still" and not (isinstance(value, list) and all(isinstance(x, str) and x for x in value)):
+        return [f"{path}: expected a list of layer names, got {show(value)}"]
+    if key == "face":
+        if not isinstance(value, dict):
+            return [f"{path}: expected an object (preset, weight, timing), got {show(value)}"]
+        out = [f"{path}.{k}: not a field of a face" for k in value if k not in ("preset", "weight", "timing")]
+        preset, weight, timing = value.get("preset"), value.get("weight"), value.get("timing")
+        if not (isinstance(preset, str) and preset):
+            out.append(f"{path}.preset: {show(preset)} is not a preset name")
+        if not (_number(weight) and 0 <= weight <= 1):
+            out.append(f"{path}.weight: {show(weight)} is not a weight in [0, 1]")
+        if timing not in FACE_TIMINGS:
+            out.append(f"{path}.timing: {show(timing)} is not one of " + ", ".join(FACE_TIMINGS))
+        return out
+    return []
 
 
 def _check_still(name: str, still: object, pattern: Pattern, event: Pattern | None) -> list[str]:
@@ -177,6 +219,8 @@ def read_presets(presets: str = DEFAULT_PRESETS, root: Path | None = None) -> tu
     if presets == DEFAULT_PRESETS:
         return doc, study, None
     overlay = json.loads((root / "presets" / f"{presets}.json").read_text(encoding="utf-8"))
+    if not isinstance(overlay, dict):
+        raise PatternError([f"presets: expected an object, got {show(overlay)}"])
     if overlay.get("name") != presets:
         raise PatternError([f"presets.name: {show(overlay.get('name'))} is not {presets}, the file's name"])
     doc, study = apply_presets(doc, study, overlay)
@@ -234,6 +278,11 @@ def _library(
             continue
         if (event is None) != ("event_time" not in stim):
             problems.append(f"study.states.{name}: an event needs an event_time, and only then")
+        elif event is not None and not stim["event_time"] < stim["duration"]:
+            problems.append(
+                f"study.states.{name}.event_time: {show(stim['event_time'])} is not before the video's "
+                f"end ({show(stim['duration'])} s)"
+            )
         face = Face(**stim["face"])
         still = stim.get("still", [])
         problems.extend(_check_still(name, still, pattern, event))
