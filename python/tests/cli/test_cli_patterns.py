@@ -356,3 +356,17 @@ def test_a_preset_set_for_affects_curve_and_plot(capsys, tmp_path):
     path = tmp_path / "joy.png"
     code, _, _ = run(capsys, "plot", "joy", "--presets", "respira2026", "--with-control", "-o", str(path))
     assert code == 0 and path.stat().st_size > 10_000
+
+
+def test_a_pattern_files_gestures_are_the_sets(capsys, tmp_path):
+    path = tmp_path / "laugh.json"
+    path.write_text(json.dumps({"layers": [{"gesture": "laugh"}, {"cycle": {"kind": "linear"}}]}))
+    outs = {}
+    for presets in ("paper2010", "respira2026"):
+        code, out, _ = run(capsys, "curve", str(path), "--presets", presets, "--fps", "100", "--seconds", "3")
+        assert code == 0
+        outs[presets] = out
+    assert outs["paper2010"] != outs["respira2026"]
+    # respira2026's laugh peaks at 42 % (the paper's at 55 %)
+    peak = {p: max(float(r.split(",")[1]) for r in o.splitlines()[1:]) for p, o in outs.items()}
+    assert peak == {"paper2010": pytest.approx(0.55), "respira2026": pytest.approx(0.42)}

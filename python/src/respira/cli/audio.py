@@ -14,7 +14,8 @@ import os
 import sys
 from pathlib import Path
 
-from ..library import CONDITIONS
+from ..library import CONDITIONS, DEFAULT_PRESETS
+from .patterns import presets_option, presets_subject
 from .runner import CliError, command
 
 
@@ -34,23 +35,30 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="the noise's seed (default 0)")
     p.add_argument("--condition", choices=CONDITIONS, default="expressive")
     p.add_argument("-o", "--output", required=True, metavar="FILE.wav", help="the WAV file to write")
+    presets_option(p)
 
 
 def write_audio(
-    state: str, output: Path, *, seconds=None, seed: int = 0, speech=None, condition="expressive"
+    state: str,
+    output: Path,
+    *,
+    seconds=None,
+    seed: int = 0,
+    speech=None,
+    condition="expressive",
+    presets: str = DEFAULT_PRESETS,
 ):
     """Synthesise and write the WAV (shared with ``respira render --audio``); returns its seconds."""
     from ..audio import breath_sound, breathing, write_wav
     from ..timeline import check_seconds
     from ..timeline.spoken import read_utterance
-    from .patterns import subject
 
     if seconds is not None:
         check_seconds(seconds, "--seconds")
     if not 0 <= seed <= 0xFFFFFFFF:
         raise CliError(f"--seed: {seed} is not in [0, 4294967295]")
     utterance = read_utterance(speech) if speech is not None else None
-    volume, speaking = breathing(subject(state), seconds, utterance, condition=condition)
+    volume, speaking = breathing(presets_subject(state, presets), seconds, utterance, condition=condition)
     sound = breath_sound(volume, seed, speaking)
     output = Path(output)
     if output.is_dir():
@@ -72,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         speech=args.speech,
         condition=args.condition,
+        presets=args.presets,
     )
     print(f"wrote {args.output} ({seconds:.2f} s, 44.1 kHz mono 16-bit)", file=sys.stderr)
     return 0

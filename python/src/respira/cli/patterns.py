@@ -40,8 +40,9 @@ def looks_like_path(subject: str) -> bool:
     return subject.endswith(".json") or "/" in subject or "\\" in subject or Path(subject).is_file()
 
 
-def read_pattern(path: str) -> Pattern:
-    """Load and validate a pattern JSON file (it may refer to the library's gestures)."""
+def read_pattern(path: str, presets: str = DEFAULT_PRESETS) -> Pattern:
+    """Load and validate a pattern JSON file (it may refer to the gestures of the preset set
+    ``presets``)."""
     text = Path(path).read_text(encoding="utf-8")  # OSError: missing, a folder, unreadable
     try:
         raw = json.loads(text)
@@ -50,7 +51,7 @@ def read_pattern(path: str) -> Pattern:
             f"{path}: line {error.lineno} column {error.colno}: not valid JSON ({error.msg})"
         ) from None
     try:
-        pattern = load_pattern(raw, gestures())
+        pattern = load_pattern(raw, gestures(presets))
     except PatternError as error:
         n = len(error.problems)
         raise PatternError(
@@ -62,11 +63,12 @@ def read_pattern(path: str) -> Pattern:
     return pattern
 
 
-def subject(name: str) -> str | Pattern:
-    """A state name as is (checked by :func:`curve.timeline`), or the pattern of a file."""
+def subject(name: str, presets: str = DEFAULT_PRESETS) -> str | Pattern:
+    """A state name as is (checked by :func:`curve.timeline`), or the pattern of a file (its
+    gestures those of the preset set ``presets``)."""
     if name == "neutral" or name in affects() or not looks_like_path(name):
         return name
-    return read_pattern(name)
+    return read_pattern(name, presets)
 
 
 # ----- respira affects --------------------------------------------------------------------
@@ -82,7 +84,7 @@ def presets_option(parser: argparse.ArgumentParser) -> None:
 
 def presets_subject(name: str, presets: str) -> str | Pattern | Affect:
     """:func:`subject`, with a state name resolved in the preset set ``presets``."""
-    found = subject(name)
+    found = subject(name, presets)
     return state(found, presets) if isinstance(found, str) and found in STATES else found
 
 
@@ -294,7 +296,11 @@ def cmd_curve(args: argparse.Namespace) -> int:
         )
     else:
         tl = curve.timeline(
-            point or subject(args.state), args.condition, args.seconds, args.fps, presets=args.presets
+            point or subject(args.state, args.presets),
+            args.condition,
+            args.seconds,
+            args.fps,
+            presets=args.presets,
         )
     if args.format == "json":
         sys.stdout.write(json.dumps(tl.to_json()) + "\n")
@@ -327,7 +333,9 @@ def cmd_plot(args: argparse.Namespace) -> int:
         plot.plot_figure1(out)
     else:
         timelines = [
-            curve.timeline(subject(s), args.condition, args.seconds, args.fps, presets=args.presets)
+            curve.timeline(
+                subject(s, args.presets), args.condition, args.seconds, args.fps, presets=args.presets
+            )
             for s in args.states
         ]
         plot.plot_timelines(timelines, out, control=args.with_control)
