@@ -94,6 +94,7 @@ export {
   library,
   loadLibrary,
   neutral,
+  providePresets,
   state,
   useLibrary,
   type Condition,

@@ -419,11 +419,12 @@ export function loadLibrary(affectsDoc: unknown, studyDoc: unknown, setDoc?: unk
 
 let current: Library | null = null;
 let provider: (() => Library) | null = null;
+const others = new Map<string, Library | (() => Library)>();
 
 /**
- * Make `library` the one the module functions below and `Breather.gesture` use. A function is
- * called once, on first use (the Node entry installs one that reads the bundled JSON files);
- * `null` uninstalls.
+ * Make `library` the one the module functions below and `Breather.gesture` use when no preset
+ * set is named. A function is called once, on first use (the Node entry installs one that reads
+ * the bundled JSON files); `null` uninstalls.
  */
 export function useLibrary(library: Library | (() => Library) | null): void {
   if (typeof library === "function") {
@@ -435,8 +436,22 @@ export function useLibrary(library: Library | (() => Library) | null): void {
   }
 }
 
-/** The library in use; throws a {@link RespiraError} telling how to install one. */
-export function library(): Library {
+/**
+ * Make `library` the one the module functions use when they are asked for the preset set
+ * `presets` (`state("joy", "respira2026")`, as Python's `state(name, presets)`); a function is
+ * called once, on first use (the Node entry provides every set); `null` removes it.
+ */
+export function providePresets(presets: PresetSet, library: Library | (() => Library) | null): void {
+  checkPresets(presets);
+  if (library === null) others.delete(presets);
+  else others.set(presets, library);
+}
+
+/**
+ * The library in use, or the one of the preset set `presets`; throws a {@link RespiraError}
+ * telling how to install one.
+ */
+export function library(presets?: string): Library {
   if (current === null) {
     if (provider === null) {
       throw new RespiraError(
@@ -447,12 +462,26 @@ export function library(): Library {
     }
     current = provider();
   }
-  return current;
+  if (presets === undefined || presets === current.presets) return current;
+  checkPresets(presets);
+  let found = others.get(presets);
+  if (typeof found === "function") {
+    found = found();
+    others.set(presets, found);
+  }
+  if (found === undefined) {
+    throw new RespiraError(
+      `respira: no ${presets} library loaded: call providePresets("${presets}", loadLibrary(affects, ` +
+        `study, overlay)) with the parsed respira/spec/presets/${presets}.json as the overlay (in Node, ` +
+        'import "respira" or "respira/node", which provide every set)',
+    );
+  }
+  return found;
 }
 
-/** The named gestures (non-respiratory movements): sigh, yawn, laugh, startle. */
-export function gestures(): Map<string, readonly Layer[]> {
-  return library().gestures();
+/** The named gestures (non-respiratory movements) of a preset set (default: the library in use). */
+export function gestures(presets?: string): Map<string, readonly Layer[]> {
+  return library(presets).gestures();
 }
 
 /** Quiet breathing, the control condition: 15 breaths/min, 5–25 % of maximum volume. */
@@ -460,17 +489,17 @@ export function neutral(): Pattern {
   return library().neutral();
 }
 
-/** The 14 states of the study, in the paper's order. */
-export function affects(): Map<string, Affect> {
-  return library().affects();
+/** The 14 states of the study in a preset set (default: the library in use), in the paper's order. */
+export function affects(presets?: string): Map<string, Affect> {
+  return library(presets).affects();
 }
 
-/** One state of the study by name; unknown names list the valid ones. */
-export function state(name: string): Affect {
-  return library().state(name);
+/** One state of the study by name (in a preset set); unknown names list the valid ones. */
+export function state(name: string, presets?: string): Affect {
+  return library(presets).state(name);
 }
 
-/** The expressive pattern of a state (`"neutral"` gives the control pattern). */
-export function affect(name: string): Pattern {
-  return library().affect(name);
+/** The expressive pattern of a state in a preset set (`"neutral"` gives the control pattern). */
+export function affect(name: string, presets?: string): Pattern {
+  return library(presets).affect(name);
 }

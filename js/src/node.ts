@@ -14,7 +14,15 @@ import { join } from "node:path";
 import { fileURLToPath } from "node:url";
 
 import { PatternError, show } from "./errors.js";
-import { DEFAULT_PRESETS, checkPresets, loadLibrary, useLibrary, type Library } from "./library.js";
+import {
+  DEFAULT_PRESETS,
+  PRESET_SETS,
+  checkPresets,
+  loadLibrary,
+  providePresets,
+  useLibrary,
+  type Library,
+} from "./library.js";
 
 export * from "./index.js";
 
@@ -54,3 +62,4 @@ export function readLibrary(dir: string = specDir(), presets: string = DEFAULT_P
 }
 
 useLibrary(() => readLibrary());
+for (const presets of PRESET_SETS) providePresets(presets, () => readLibrary(specDir(), presets));

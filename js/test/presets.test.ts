@@ -19,8 +19,13 @@ import {
   applyPresets,
   checkPresets,
   gestures,
+  affect,
+  affects,
+  library,
   loadLibrary,
   loadPattern,
+  providePresets,
+  state,
 } from "../src/index.js";
 import { readLibrary, specDir } from "../src/node.js";
 
@@ -76,6 +81,28 @@ describe("preset sets", () => {
       const played = loadPattern(c.input.pattern, gestures(), name);
       expect(ours.state(name).pattern.layers, name).toEqual(played.layers);
     }
+  });
+
+  it("answers per call for a named set, as Python's state(name, presets)", () => {
+    // the Node entry provides every set; the library in use stays paper2010
+    expect(state("focus").pattern.layers[0]!.rate).toBe(35);
+    expect(state("focus", "respira2026").pattern.layers[0]!.rate).toBe(20);
+    expect(affect("focus", "respira2026").layers[0]!.rate).toBe(20);
+    expect(affects("respira2026").get("relaxation")!.duration).toBe(30);
+    expect(gestures("respira2026").get("laugh")).not.toEqual(gestures().get("laugh"));
+    expect(library("respira2026")).toBe(library("respira2026")); // read once
+    expect(() => state("focus", "paper2011")).toThrow(
+      'presets: "paper2011" is not one of paper2010, respira2026',
+    );
+    providePresets("respira2026", null); // as in a browser that loaded only the paper's files
+    try {
+      expect(() => state("focus", "respira2026")).toThrow(
+        'no respira2026 library loaded: call providePresets("respira2026", loadLibrary(',
+      );
+    } finally {
+      providePresets("respira2026", readLibrary(SPEC, "respira2026"));
+    }
+    expect(state("focus", "respira2026").pattern.layers[0]!.rate).toBe(20);
   });
 
   it("names every problem of a broken overlay, and leaves the documents alone", () => {
