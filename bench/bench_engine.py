@@ -2,7 +2,8 @@
 
 (a) one ``Breather.update(1/60)`` (and ``update`` + ``weights()``) against a bare Python function
     doing the triangle-wave arithmetic for one breather; target ≤ 5 µs per update.
-(b) ``BreatherBatch`` of 100,000 breathers (``update`` + ``volume()``, ``update`` + ``weights()``)
+(b) ``BreatherBatch`` of 100,000 breathers (``update`` + ``volume()``, ``update`` + ``weights()``; and
+    ``update`` + ``weights()`` with 1,000 of them speaking, against the same with none)
     in breather-updates per second, against plain numpy doing the bare triangle wave on 100,000;
     target ≥ 10 million breather-updates/s on one core.
 
@@ -139,6 +140,33 @@ def bench_batch(pattern, n: int = CROWD) -> dict[str, float]:
     return per_second
 
 
+SPEAKERS = 1_000  # of the crowd, given speak (each on a Breather of its own while it speaks)
+SENTENCE = (
+    "Good evening, everyone, and welcome to the square. The lights will come on in a minute, "
+    "so please stay where you are, keep the aisles clear, and enjoy the show."
+)
+
+
+def bench_speaking(pattern, n: int = CROWD, speakers: int = SPEAKERS) -> float:
+    """update + weights() of a batch whose first ``speakers`` breathers speak a sentence again at
+    the start of every round (so that they are on their own throughout), in breather-updates/s."""
+    rng = np.random.default_rng(1)
+    batch = BreatherBatch(
+        pattern, n, rates=rng.uniform(10.0, 30.0, n), phases=rng.uniform(0.0, 1.0, n), seeds=np.arange(n)
+    )
+    utterance = respira.utterance_from_text(SENTENCE)
+    assert utterance.end > FRAMES * DT
+    who = np.arange(speakers)
+
+    def update_weights() -> None:
+        batch.speak(utterance, where=who)
+        for _ in range(FRAMES):
+            batch.update(DT)
+            batch.weights()
+
+    return n * FRAMES / median_seconds(update_weights)
+
+
 def _arrays(batch: BreatherBatch):
     for value in vars(batch).values():
         if isinstance(value, np.ndarray) and value.shape[:1] == (batch.n,):
@@ -175,6 +203,7 @@ def main() -> None:
         ("sine", bench_batch(load_pattern({"layers": [{"cycle": {"kind": "sine"}}]}))),
         ("spline, pause, irregularity 0.2", bench_batch(spline_pattern())),
     )
+    speaking = bench_speaking(respira.neutral())
 
     print(
         f"Python {platform.python_version()} ({platform.machine()}), numpy {np.__version__}, "
@@ -216,6 +245,14 @@ def main() -> None:
                 f"≥ {BATCH_TARGET / 1e6:g} M/s | {'yes' if rate >= BATCH_TARGET else '**no**'} |"
             )
         print(f"| `BreatherBatch`, {label}: memory | {res['bytes']:.0f} bytes/breather | — | — | — | — |")
+    quiet = crowds[0][1]["update_weights"]
+    met = "yes" if speaking >= BATCH_TARGET else "**no**"
+    print(
+        f"| `BreatherBatch` of {CROWD:,}, linear (neutral), {SPEAKERS:,} of them speaking: "
+        f"update + `weights()` | {speaking / 1e6:.1f} M breather-updates/s | "
+        f"{quiet / 1e6:.1f} M/s (the same, none speaking) | {quiet / speaking:.1f}× | "
+        f"≥ {BATCH_TARGET / 1e6:g} M/s | {met} |"
+    )
     print()
     print(
         f"Median of {ROUNDS} rounds ({CALLS:,} calls or {FRAMES} frames of 1/60 s each); "

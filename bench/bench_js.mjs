@@ -12,7 +12,8 @@
 //   batch        one BreatherBatch of 10,000 (rates 10–30 breaths/min, random phases, seeds
 //                0…9,999): update(1/60) + weights(out) into one Float32Array of 20,000, for a
 //                linear (neutral), a sine and a spline (post-expiratory pause, irregularity 0.2)
-//                layer, as in bench_engine.py; and update(1/60) alone for the linear layer
+//                layer, as in bench_engine.py; and update(1/60) alone for the linear layer; and
+//                the linear one with 100 of them speaking (each on a Breather of its own)
 // Targets: update ≥ 20 million updates/s on one core, i.e. 10,000 characters < 0.5 ms a frame;
 // a batch's update + weights ≥ 50 million breather-updates/s (10,000 in < 0.2 ms a frame).
 // Prints a Markdown table.
@@ -20,7 +21,7 @@
 import os from "node:os";
 import { performance } from "node:perf_hooks";
 
-import { Breather, BreatherBatch, affect, affects, loadPattern } from "respira";
+import { Breather, BreatherBatch, affect, affects, loadPattern, utteranceFromText } from "respira";
 
 const N = 10_000;
 const FRAMES = 600; // 10 s of animation per round
@@ -209,6 +210,28 @@ function batchUpdateRound() {
   for (let f = 0; f < FRAMES; f++) updateOnly.update(DT);
   sink += updateOnly.time;
 }
+// 1 % of the crowd speaking: each round they speak a sentence again (longer than a round), so
+// that they are on a Breather of their own throughout
+const SPEAKERS = N / 100;
+const speaking = new BreatherBatch(batchPatterns[0][1], N, {
+  rates: crowdRates,
+  phases: crowdPhases,
+  seeds: crowdSeeds,
+});
+const sentence = utteranceFromText(
+  "Good evening, everyone, and welcome to the square. The lights will come on in a minute, " +
+    "so please stay where you are, keep the aisles clear, and enjoy the show.",
+);
+if (!(sentence.end > FRAMES * DT)) throw new Error("the sentence must last longer than a round");
+const speakers = Int32Array.from({ length: SPEAKERS }, (_, i) => i);
+function speakingRound() {
+  speaking.speak(sentence, { where: speakers });
+  for (let f = 0; f < FRAMES; f++) {
+    speaking.update(DT);
+    speaking.weights(crowdWeights);
+  }
+  sink += crowdWeights[2 * N - 1];
+}
 
 const perRound = N * FRAMES;
 const names = [
@@ -218,6 +241,7 @@ const names = [
   "update + weights(out) + drainEvents()",
   ...batchPatterns.map(([name]) => `BreatherBatch, ${name}: update + weights(Float32Array)`),
   "BreatherBatch, linear (neutral): update alone",
+  `BreatherBatch, linear (neutral), ${SPEAKERS} of them speaking: update + weights(Float32Array)`,
 ];
 const results = timeAll([
   baselineRound,
@@ -226,6 +250,7 @@ const results = timeAll([
   frameRound,
   ...batchRounds,
   batchUpdateRound,
+  speakingRound,
 ]);
 const base = results[0][0];
 const cpu = os.cpus()[0]?.model ?? "unknown CPU";
