@@ -111,10 +111,13 @@ demo: setup avatar
 	$(BIN)/respira view
 
 ## stimuli: render the study's 28 videos (+ pairs, contact sheet, plots) into out/stimuli and
-## verify them from their pixels (about 7 minutes on 2 cores); then `respira study serve`
+## verify them from their pixels (about 7 minutes on 2 cores); then `respira study serve`.
+## `make stimuli PRESETS=respira2026`: the second preset set, into out/stimuli-respira2026
+PRESETS ?= paper2010
+STIMULI := out/stimuli$(if $(filter-out paper2010,$(PRESETS)),-$(PRESETS))
 stimuli: setup avatar
-	$(BIN)/respira study render --out out/stimuli
-	$(BIN)/respira study verify out/stimuli --plots out/stimuli/verify
+	$(BIN)/respira study render --presets $(PRESETS) --out $(STIMULI)
+	$(BIN)/respira study verify $(STIMULI) --plots $(STIMULI)/verify
 
 ## bench: the benchmarks (ratios against a baseline measured in the same run)
 bench: setup
