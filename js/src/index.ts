@@ -46,6 +46,7 @@ export {
   KINDS as BATCH_KINDS,
   type BatchKind,
   type BatchOptions,
+  type BatchSpeakOptions,
   type DepthsArgument,
   type Floats,
   type PerBreather,
