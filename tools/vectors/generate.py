@@ -2068,6 +2068,39 @@ def _blend():
             )
             .play(1, 1 / 32, 0.5),
         ),
+        case(
+            "after speech, a blend from an irregular spline to an irregular sine (seed 3): the blend's "
+            "layer is the third the breather made, its noise counts the speech layer",
+            pattern(
+                layer(
+                    "crowd",
+                    frames("spline", [(0, 0.05), (0.4, 0.35), (1, 0.05)]),
+                    rate=14,
+                    irregularity=0.25,
+                )
+            ),
+            Timeline()
+            .at(1.0)
+            .do("speak", utterance=SENTENCE)
+            .at(2.0)
+            .do("set_balance", balance=0.8, ramp=2.0)
+            .at(7.0)
+            .do(
+                "blend_to",
+                pattern=pattern(
+                    layer(
+                        "calm",
+                        linear("sine", post_expiratory_pause=0.4),
+                        rate=9,
+                        depth=[0.06, 0.35],
+                        irregularity=0.3,
+                    )
+                ),
+                seconds=4,
+            )
+            .play(20, 1 / 32, 0.25),
+            seed=3,
+        ),
     ]
 
 
