@@ -488,7 +488,8 @@ const HALF_PI = 1.5707963267948966; // π/2
  *
  * Breather `i` at batch time t plays as a `Breather` of that layer, rate, depth and seed at time
  * t + phase_i·D_i, D_i being the length of its first run (pauses included); commands act on all
- * breathers or on those `where` selects. `update(dt)` allocates nothing; `volume(out)`,
+ * breathers or on those `where` selects. `update(dt)` allocates nothing (the `Breather`s of
+ * breathers on their own aside); `volume(out)`,
  * `weights(out)`, `depths(out)` and `balance(out)` fill the caller's buffer.
  *
  * ```ts
@@ -529,6 +530,7 @@ export class BreatherBatch {
   // breathers given speak or blendTo, each played by a Breather of its own
   private _solos: Map<number, Breather> | null;
   private _serials: Float64Array | null; // entries a breather back from its own has made
+  private readonly _w = { breathChest: 0.0, breathBelly: 0.0 }; // a solo's weights, read
   // per breather
   private readonly _seed: Uint32Array;
   private readonly _rate: Float64Array;
@@ -738,12 +740,12 @@ export class BreatherBatch {
     checkOut("weights", o, 2 * this.n, "2 per breather");
     this._evaluate(o, 2);
     if (this._solos !== null) {
-      const w = { breathChest: 0.0, breathBelly: 0.0 };
-      for (const [i, b] of this._solos) {
+      const w = this._w;
+      this._solos.forEach((b, i) => {
         b.weights(w);
         o[2 * i] = w.breathChest;
         o[2 * i + 1] = w.breathBelly;
-      }
+      });
     }
     return o;
   }
@@ -1106,7 +1108,7 @@ export class BreatherBatch {
 
   private _updateSolos(dt: number): void {
     const solos = this._solos as Map<number, Breather>;
-    for (const [i, solo] of [...solos]) {
+    solos.forEach((solo, i) => {
       let left = dt;
       while (left > MAX_DT) {
         // a batch's update may be longer than a Breather's
@@ -1115,8 +1117,9 @@ export class BreatherBatch {
       }
       solo.update(left);
       const s = inside(solo);
+      // (deleting the entry being visited is safe in a Map's forEach)
       if (s._stack.length === 1 && s._stack[0].serial === 0 && s._queue.length === 0) this._back(i, solo);
-    }
+    });
     if (solos.size === 0) this._solos = null;
   }
 
