@@ -377,10 +377,13 @@ class BreatherBatch:
         out = np.empty((self.n, len(TARGETS)))
         np.multiply(v, np.minimum(1.0, 2.0 * b), out=out[:, 0])
         np.multiply(v, np.minimum(1.0, 2.0 * (1.0 - b)), out=out[:, 1])
-        for i, solo in self._solo.items():
-            w = solo.weights()
-            out[i, 0] = w["breathChest"]
-            out[i, 1] = w["breathBelly"]
+        if self._solo:  # Breather.weights' arithmetic, over the breathers on their own at once
+            m = len(self._solo)
+            idx = np.fromiter(self._solo, dtype=np.intp, count=m)
+            sv = np.fromiter((solo.volume() for solo in self._solo.values()), dtype=np.float64, count=m)
+            sb = np.fromiter((solo.balance() for solo in self._solo.values()), dtype=np.float64, count=m)
+            out[idx, 0] = sv * np.minimum(1.0, 2.0 * sb)
+            out[idx, 1] = sv * np.minimum(1.0, 2.0 * (1.0 - sb))
         return out
 
     # ----- time ---------------------------------------------------------------------------
