@@ -45,7 +45,7 @@ const REQUIRED = [
   "package.json", "README.md",
   "dist/index.js", "dist/node.js", "dist/three.js",
   "dist/index.d.ts", "dist/node.d.ts", "dist/three.d.ts",
-  "dist/spec/affects.json", "dist/spec/study.json",
+  "dist/spec/affects.json", "dist/spec/study.json", "dist/spec/presets/respira2026.json",
 ];
 const FORBIDDEN = [
   [/(^|\/)node_modules\//, "node_modules"],
@@ -294,7 +294,7 @@ function inspect(tarball) {
       fail(S, `package.json ${where}: ${target} is not in the tarball`);
     }
   }
-  for (const sub of [".", "./three", "./node", "./spec/affects.json", "./spec/study.json"]) {
+  for (const sub of [".", "./three", "./node", "./spec/affects.json", "./spec/study.json", "./spec/presets/respira2026.json"]) {
     if (!pkg.exports || !(sub in pkg.exports)) fail(S, `package.json exports has no ${JSON.stringify(sub)}`);
   }
 
@@ -367,7 +367,7 @@ const NODE_CHECK = String.raw`// Under Node, as a user of the package: the node 
 import { realpathSync } from "node:fs";
 import { join } from "node:path";
 import { fileURLToPath } from "node:url";
-import { Breather, RespiraError, UnknownNameError, VERSION, affect, affects } from "respira";
+import { Breather, RespiraError, UnknownNameError, VERSION, affect, affects, state } from "respira";
 import { MissingTargetsError, bindBreather } from "respira/three";
 import { readLibrary, specDir } from "respira/node";
 import affectsDoc from "respira/spec/affects.json" with { type: "json" };
@@ -390,6 +390,8 @@ check(VERSION === pkg.version, "VERSION " + VERSION + " but package.json says " 
 check(affects().has("panic") && affectsDoc.states?.panic !== undefined, "no panic preset");
 check(studyDoc && typeof studyDoc === "object", "study.json is not an object");
 check(readLibrary().affect("panic") !== undefined, "readLibrary() has no panic");
+check(state("focus", "respira2026").pattern.layers[0].rate === 20 && state("focus").pattern.layers[0].rate === 35, "the second preset set is not the package's");
+check(readLibrary(specDir(), "respira2026").state("relaxation").duration === 30, "readLibrary(dir, 'respira2026') is not the second set");
 try {
   affect("no-such-state");
   check(false, "affect('no-such-state') did not throw");

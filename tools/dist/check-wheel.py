@@ -141,6 +141,11 @@ def check_core(venv: Path, work: Path, env: dict) -> None:
     if rows[0] != ["t", "volume", "breathChest", "breathBelly"] or len(rows) != 22:
         raise CheckFailed(f"respira curve panic printed {len(rows)} lines starting {rows[:2]}")
     say(f"core: respira curve panic → {len(rows) - 1} samples")
+    csv = run([respira, "curve", "relaxation", "--presets", "respira2026", "--fps", "1"], work, env).stdout
+    last = csv.strip().splitlines()[-1].split(",")[0]
+    if float(last) != 30.0:  # the second preset set's 30 s relaxation (the paper's: 14 s)
+        raise CheckFailed(f"respira curve relaxation --presets respira2026 ended at {last} s, not 30")
+    say("core: respira curve relaxation --presets respira2026 → the set's 30 s stimulus")
 
     plot = run([respira, "plot", "panic", "-o", "x.png"], work, env, expect=2)
     if "needs the plot extra" not in plot.stderr or "pip install 'respira[plot]'" not in plot.stderr:
