@@ -871,6 +871,20 @@ export class BreatherBatch {
     this._park();
   }
 
+  /** The glide arrays ready for a new glide: made on the first one, cleared when every other has ended. */
+  private _startGliding(): void {
+    if (this._gliding) return;
+    if (this._glideDur === null) {
+      this._glideLo = new Float64Array(this.n);
+      this._glideHi = new Float64Array(this.n);
+      this._glideT0 = new Float64Array(this.n);
+      this._glideDur = new Float64Array(this.n);
+    } else {
+      this._glideDur.fill(0.0);
+    }
+    this._gliding = true;
+  }
+
   /**
    * Set the depth (lo, hi), 0 ≤ lo < hi ≤ 1, of every breather or of those `where` selects
    * (one number each, or one per selected breather). Python: `set_depth`.
@@ -915,18 +929,7 @@ export class BreatherBatch {
       return;
     }
     const t = this._time;
-    if (!this._gliding) {
-      // the first glide since every other ended
-      if (this._glideDur === null) {
-        this._glideLo = new Float64Array(this.n);
-        this._glideHi = new Float64Array(this.n);
-        this._glideT0 = new Float64Array(this.n);
-        this._glideDur = new Float64Array(this.n);
-      } else {
-        this._glideDur.fill(0.0);
-      }
-      this._gliding = true;
-    }
+    this._startGliding();
     const glideLo = this._glideLo as Float64Array;
     const glideHi = this._glideHi as Float64Array;
     const glideT0 = this._glideT0 as Float64Array;
@@ -1156,17 +1159,7 @@ export class BreatherBatch {
     this._lo[i] = low.end;
     this._hi[i] = high.end;
     if (low.duration > 0.0 && t < low.t0 + low.duration) {
-      if (!this._gliding) {
-        if (this._glideDur === null) {
-          this._glideLo = new Float64Array(this.n);
-          this._glideHi = new Float64Array(this.n);
-          this._glideT0 = new Float64Array(this.n);
-          this._glideDur = new Float64Array(this.n);
-        } else {
-          this._glideDur.fill(0.0);
-        }
-        this._gliding = true;
-      }
+      this._startGliding();
       (this._glideLo as Float64Array)[i] = low.start;
       (this._glideHi as Float64Array)[i] = high.start;
       (this._glideT0 as Float64Array)[i] = low.t0;
