@@ -131,3 +131,21 @@ def test_cli_serves_and_prints_the_address(tmp_path):
         proc.terminate()
         proc.wait(timeout=10)
     assert "no avatar" in proc.stderr.read()
+
+
+def test_the_command_names_the_page_of_a_preset_set(tmp_path):
+    (tmp_path / "index.html").write_text("<p>hello</p>")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "respira.viewer", "--dist", str(tmp_path), "--port", "0"]
+        + ["--avatar", str(tmp_path / "none.glb"), "--presets", "respira2026"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        url = proc.stdout.readline().split()[3]
+        assert url.endswith("?presets=respira2026"), url
+        assert httpx.get(url, timeout=10).text == "<p>hello</p>"  # the page, with the set's query
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)

@@ -14,6 +14,8 @@ import errno
 import sys
 from pathlib import Path
 
+from ..library import DEFAULT_PRESETS
+from .patterns import presets_option
 from .runner import CliError, command
 
 
@@ -38,6 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--models", type=Path, default=None, help="a folder served under /models/ (open /?model=/models/FILE)"
     )
     p.add_argument("--log", action="store_true", help="log every request on stderr")
+    presets_option(p)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -70,8 +73,9 @@ def run(args: argparse.Namespace) -> int:
             else error.strerror or str(error)
         )
         raise CliError(f"cannot listen on {args.host}:{args.port}: {why}") from None
+    page = server.url + ("" if args.presets == DEFAULT_PRESETS else f"?presets={args.presets}")
     print(
-        f"Respira viewer on {server.url}  (render mode: {server.url}?mode=render; "
+        f"Respira viewer on {page}  (render mode: {server.url}?mode=render; "
         f"avatar: {AVATAR_ROUTE}; Ctrl-C to stop)",
         flush=True,
     )
