@@ -157,7 +157,10 @@ export class Panel {
     this.eventButton.name(name !== null ? `replay the event (${name})` : "replay the event (none)");
   }
 
-  /** The breathing controls show what `perf`'s top layer plays (rate, depth, balance, cycle kind). */
+  /**
+   * The breathing controls show what `perf`'s top layer plays (rate, depth, balance, cycle kind,
+   * and the I:E ratio and irregularity of the stimulus's layer).
+   */
   follow(perf: Performance): void {
     const s = this.settings;
     const top = perf.breather.state().layers[0];
@@ -171,6 +174,12 @@ export class Panel {
     }
     s.balance = perf.breather.balance();
     if (layer && (KINDS as readonly string[]).includes(layer.cycle.kind)) s.kind = layer.cycle.kind as Kind;
+    if (layer && (layer.cycle.kind === "linear" || layer.cycle.kind === "sine")) {
+      // the peak sits at τ = r / (1 + r), r the I:E ratio (spec/MODEL.md §2)
+      const peak = layer.cycle.taus[layer.cycle.peakIndex];
+      if (peak !== undefined && peak > 0 && peak < 1) s.ie = Math.round((peak / (1 - peak)) * 1e6) / 1e6;
+    }
+    if (layer) s.irregularity = layer.irregularity;
     this.refresh();
   }
 }

@@ -209,6 +209,13 @@ def test_the_live_page_takes_the_set_from_the_url_and_the_panel(open_page, serve
     select = controller(page, "preset set").locator("select")
     assert select.locator("option").all_inner_texts() == SETS
     assert select.input_value() == "respira2026"
+    # the breathing controls show the set's relaxation: 8/min, balance 0.3, I:E 0.6
+    for name, value in (
+        ("rate (breaths/min)", "8"),
+        ("balance (1 chest, 0 belly)", "0.3"),
+        ("I:E ratio", "0.6"),
+    ):
+        assert controller(page, name).locator("input").last.input_value() == value, name
     page.screenshot(path=str(shots / "presets-live-respira2026-relaxation.png"))
     select.select_option("paper2010")
     page.wait_for_function("respiraViewer.performance().presets === 'paper2010'")
