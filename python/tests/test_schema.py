@@ -78,6 +78,7 @@ SCHEMA_NAMES = [
     "faces.schema.json",
     "presets.schema.json",
     "evidence.schema.json",
+    "bones.schema.json",
 ]
 
 
@@ -184,6 +185,13 @@ def test_study_json_satisfies_its_schema():
 
 def test_faces_json_satisfies_its_schema():
     assert schema_errors(FACES, read(SPEC / "faces.json")) == []
+
+
+def test_bones_json_satisfies_its_schema():
+    assert schema_errors(validator("bones.schema.json"), read(SPEC / "bones.json")) == []
+    broken = copy.deepcopy(read(SPEC / "bones.json"))
+    broken["central"]["neck"].append("Neck_01")  # bases are lower case alphanumerics
+    assert schema_errors(validator("bones.schema.json"), broken)
 
 
 def test_the_faces_schema_names_the_loaders_units_and_study_faces():

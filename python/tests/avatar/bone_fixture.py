@@ -200,7 +200,8 @@ def python_roles(nodes: list) -> dict:
 
     doc = doc_of(nodes)
     joints = bones.skin_joints(doc) or list(range(len(nodes)))
-    found, scheme = bones._by_name(doc, joints, bones.parents_of(doc))
+    found, scheme = bones.by_name(doc, joints, bones.parents_of(doc))
+    found = {r: i for r, i in found.items() if r in bones.ROLES}
     return {"roles": dict(sorted(found.items())), "scheme": scheme}
 
 

@@ -7,7 +7,8 @@ Three ways, tried in this order:
    per role; it wins over everything else for the roles it names;
 2. the VRM humanoid map (VRM 0.x ``VRM.humanoid.humanBones`` or 1.0
    ``VRMC_vrm.humanoid.humanBones``);
-3. bone names, in every scheme in common use (the table is in docs/avatar.md): VRM-style
+3. bone names, in every scheme in common use (the knowledge is data, spec/bones.json, which the
+   viewer's rig reads too; the table of schemes is in docs/avatar.md): VRM-style
    names, VRoid ``J_Bip_*``, Mixamo (any ``prefix:`` or ``mixamorigN_``), Ready Player Me,
    Unreal / MakeHuman, Blender and Rigify (``upper_arm.L``, ``DEF-spine.003``), Unity-style
    (``UpperArmL``, ``UpperLegL``, ``Torso``, ``Abdomen``), Character Creator (``CC_Base_*``),
@@ -22,93 +23,78 @@ Only joints of the file's skins are considered (a mesh node called ``Head`` is n
 
 from __future__ import annotations
 
+import json
 import re
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 
 from .errors import AvatarError, NoHumanoidError
 
-ROLES = (
-    "hips",
-    "spine",
-    "chest",
-    "upperChest",
-    "neck",
-    "head",
-    "leftShoulder",
-    "rightShoulder",
-    "leftUpperArm",
-    "rightUpperArm",
-    "leftUpperLeg",
-    "rightUpperLeg",
-)
-NEEDED = ("chest", "neck", "leftUpperArm", "rightUpperArm", "leftUpperLeg", "rightUpperLeg")
 
+@cache
+def table() -> dict:
+    """spec/bones.json: the bone-name knowledge this module shares with the viewer's rig.ts."""
+    from ..library import spec_dir
+
+    return json.loads((spec_dir() / "bones.json").read_text(encoding="utf-8"))
+
+
+_T = table()
+ROLES: tuple[str, ...] = tuple(_T["add_breathing"]["roles"])
+NEEDED: tuple[str, ...] = tuple(_T["add_breathing"]["needed"])
 # Central bones: role → base names (lower case, alphanumerics only, scheme prefix removed), best
 # first. The first base that any joint has decides the role.
-CENTRAL: dict[str, tuple[str, ...]] = {
-    "hips": ("hips", "hip", "pelvis", "hipsbone"),
-    "spine": ("spine", "abdomen", "abdomenlower", "lowerspine", "waist", "torso"),
-    "chest": ("chest", "chestlower", "upperspine", "torso", "abdomenupper"),
-    "upperChest": ("upperchest", "chestupper", "chest2"),
-    "neck": ("neck", "neck01", "neck1", "necklower", "necktwist01", "neckbase"),
-    "head": ("head",),
-}
+CENTRAL: dict[str, tuple[str, ...]] = {r: tuple(b) for r, b in _T["central"].items()}
 # Bones of a side: role suffix → base names, best first ("leg" alone is the whole leg of a simple
 # rig, but Mixamo's LeftLeg is the shin: it is only used when no better name exists).
-SIDED: dict[str, tuple[str, ...]] = {
-    "Shoulder": ("shoulder", "clavicle", "collar", "collarbone", "shoulder01"),
-    "UpperArm": ("upperarm", "uparm", "upperarm01", "shldrbend", "shldr", "humerus", "arm"),
-    "UpperLeg": ("upperleg", "upleg", "upperleg01", "thigh", "thighbend", "femur", "leg"),
-}
+SIDED: dict[str, tuple[str, ...]] = {p: tuple(b) for p, b in _T["sided"].items()}
 
-_PREFIXES = re.compile(
-    r"^(?:mixamorig\d*[_:]|cc_base_|bip0?\d*[ _]|def[-_.]|org[-_.]|j_bip_|j_|b_|bn_|bone_)",
-    re.I,
+_N = _T["names"]
+_NAMESPACE = re.compile(_N["namespace"])
+_PREFIXES = re.compile(_N["prefix"], re.I)
+_CENTRE = re.compile(_N["centre"])
+_BLENDER_DUP = re.compile(_N["duplicate"])
+_DROP = re.compile(_N["drop"])
+_SIDES = tuple(re.compile(s["pattern"], re.I if s["ignore_case"] else 0) for s in _T["sides"])
+_CHAIN = _T["spine_chain"]
+_SPINE_NUMBERED = re.compile(_CHAIN["numbered"], re.I)
+_SPINE_BLENDER = re.compile(_CHAIN["blender"], re.I)
+_SCHEMES = tuple(
+    (s["scheme"], tuple(re.compile(p, re.I if s["ignore_case"] else 0) for p in s["all"]))
+    for s in _T["schemes"]
 )
-_SPINE_NUMBERED = re.compile(r"^spine[._ ]?0*(\d+)$", re.I)
-_BLENDER_DUP = re.compile(r"\.\d{3}$")
 
 
 def strip_prefix(name: str) -> str:
     """The bone's own name: ``mixamorig:Spine2`` → ``Spine2``, ``DEF-upper_arm.L`` →
     ``upper_arm.L``, ``CC_Base_L_Thigh`` → ``L_Thigh``, ``J_Bip_C_Hips`` → ``C_Hips``."""
-    base = name.rsplit(":", 1)[-1].strip()
-    for _ in range(2):
+    base = _NAMESPACE.sub("", name).strip()
+    for _ in range(_N["prefix_passes"]):
         base = _PREFIXES.sub("", base)
     return base
 
 
 def normalise(name: str) -> str:
     """Lower case, alphanumerics only, scheme prefix (and VRoid's centre mark ``C_``) removed."""
-    base = re.sub(r"^[Cc][_ .]", "", strip_prefix(name))
-    return re.sub(r"[^a-z0-9]", "", base.lower())
+    return _DROP.sub("", _CENTRE.sub("", strip_prefix(name)).lower())
 
 
 def side_and_base(name: str) -> tuple[str | None, str]:
     """('left' | 'right' | None, normalised base) of a bone name: ``LeftArm``, ``L_UpperArm``,
     ``lShldr``, ``upper_arm.L``, ``UpperArmL``, ``arm-left``, ``Left arm`` …"""
-    raw = _BLENDER_DUP.sub("", strip_prefix(name))
-    raw = re.sub(r"^[Cc][_ .]", "", raw)  # VRoid's centre bones: C_Hips
+    raw = _CENTRE.sub("", _BLENDER_DUP.sub("", strip_prefix(name)))  # VRoid's centre bones: C_Hips
     side, rest = None, raw
-    patterns = (
-        (r"^(left|right)[_ .\-]*(.+)$", re.I),  # LeftArm, Left arm, left_thigh
-        (r"^(.+?)[_ .\-]*(left|right)$", re.I),  # arm-left, ArmLeft, thigh_right
-        (r"^([LR])[_ .\-](.+)$", 0),  # L_UpperArm, L UpperArm, L.arm
-        (r"^(.+?)[_ .\-]([LRlr])$", 0),  # upper_arm.L, upperarm_l, Shoulder.R
-        (r"^([lr])([A-Z].*)$", 0),  # lShldr, rThighBend (DAZ)
-        (r"^(.*[a-z])([LR])$", 0),  # UpperArmL, ShoulderR (Unity-style)
-    )
-    for pat, flags in patterns:
-        m = re.match(pat, raw, flags)
+    for pat in _SIDES:
+        m = pat.match(raw)
         if not m:
             continue
         a, b = m.group(1), m.group(2)
         token, rest = (a, b) if a.lower() in ("left", "right", "l", "r") else (b, a)
         side = "left" if token.lower().startswith("l") else "right"
         break
-    return side, re.sub(r"[^a-z0-9]", "", rest.lower())
+    return side, _DROP.sub("", rest.lower())
 
 
 @dataclass(frozen=True)
@@ -168,7 +154,9 @@ def vrm_bones(doc: dict) -> dict[str, int] | None:
     return None
 
 
-def _by_name(doc: dict, candidates: list[int], parents: dict[int, int]) -> tuple[dict[str, int], str]:
+def by_name(doc: dict, candidates: list[int], parents: dict[int, int]) -> tuple[dict[str, int], str]:
+    """Roles (of spec/bones.json's ``roles``) → node, from the names of the candidate nodes, and
+    the scheme; the viewer's rig.ts resolves names the same way (``resolveNames``)."""
     nodes = doc.get("nodes", [])
     names = {i: str(nodes[i].get("name", "")) for i in candidates if nodes[i].get("name")}
     bones: dict[str, int] = {}
@@ -181,16 +169,17 @@ def _by_name(doc: dict, candidates: list[int], parents: dict[int, int]) -> tuple
     plain_spine = [i for i, n in names.items() if normalise(n) == "spine"]
     has_neck = any(normalise(n).startswith("neck") for n in names.values())
     blender_chain = sorted(
-        (i for i, n in names.items() if re.match(r"^spine(\.\d{3})?$", strip_prefix(n), re.I)),
+        (i for i, n in names.items() if _SPINE_BLENDER.match(strip_prefix(n))),
         key=lambda i: (_depth(i, parents), i),
     )
     scheme = "humanoid bone names"
-    if not has_neck and len(blender_chain) >= 5:
+    roles = _CHAIN["blender_roles"]
+    if not has_neck and len(blender_chain) >= _CHAIN["blender_length"]:
         # Rigify / Blender metarig: spine (pelvis), .001, .002 chest, .003 upper chest,
         # .004/.005 neck, .006 head
         c = blender_chain
-        bones |= {"hips": c[0], "spine": c[1], "chest": c[2], "upperChest": c[3], "neck": c[4]}
-        if len(c) > 5:
+        bones |= dict(zip(roles, c, strict=False))
+        if len(c) > len(roles):
             bones["head"] = c[-1]
         scheme = "Blender/Rigify names"
     for role, bases in CENTRAL.items():
@@ -223,24 +212,8 @@ def _by_name(doc: dict, candidates: list[int], parents: dict[int, int]) -> tuple
                     bones[f"{side}{part}"] = pick(m["all"])
                     break
     raw = " ".join(names.values())
-    low = raw.lower()
     if scheme == "humanoid bone names":
-        if "mixamorig" in low:
-            scheme = "Mixamo names"
-        elif "cc_base_" in low:
-            scheme = "Character Creator names"
-        elif "j_bip_" in low:
-            scheme = "VRoid names"
-        elif re.search(r"\bspine_0\d\b", raw):
-            scheme = "MakeHuman/Unreal names"
-        elif re.search(r"\b[lr](Shldr|Thigh|Collar)", raw):
-            scheme = "DAZ names"
-        elif re.search(r"\bSpine2\b", raw) and re.search(r"\bLeftUpLeg\b", raw):
-            scheme = "Ready Player Me / Mixamo names"
-        elif "def-" in low:
-            scheme = "Blender/Rigify names"
-        elif re.search(r"\.[LR]\b", raw):
-            scheme = "Blender names (.L/.R)"
+        scheme = next((label for label, pats in _SCHEMES if all(p.search(raw) for p in pats)), scheme)
     return bones, scheme
 
 
@@ -400,7 +373,8 @@ def find_humanoid(doc: dict, explicit: dict[str, int] | None = None, world=None)
         bones = {r: n for r, n in vrm.items() if r in ROLES}
         scheme = "VRM humanoid"
     else:
-        bones, scheme = _by_name(doc, joints, parents)
+        found, scheme = by_name(doc, joints, parents)
+        bones = {r: n for r, n in found.items() if r in ROLES}  # not the lower arms (the viewer's)
     if "neck" not in bones and "head" in bones:
         bones["neck"] = bones["head"]
     if "chest" not in bones and "upperChest" in bones:
