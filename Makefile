@@ -26,7 +26,7 @@ $(JS_DIST): $(NODE_WS) $(wildcard js/src/*.ts) js/tsconfig.json js/tsconfig.buil
 	npm run build -w js
 
 # the live viewer (Vite + three.js), served by `respira view`; its render mode drives the renderer
-$(VIEWER): $(NODE_WS) $(JS_DIST) viewer/package.json viewer/index.html viewer/vite.config.ts viewer/tsconfig.json $(wildcard viewer/src/*) spec/faces.json
+$(VIEWER): $(NODE_WS) $(JS_DIST) viewer/package.json viewer/index.html viewer/vite.config.ts viewer/tsconfig.json $(wildcard viewer/src/*) spec/faces.json spec/bones.json
 	npm run build -w viewer
 
 $(VALIDATOR): tools/gltf-validator/package-lock.json

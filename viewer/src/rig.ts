@@ -1,6 +1,7 @@
 /**
- * The joints idle motion and the startle's head pull move, found by name (the default
- * character's Unreal-style names, Mixamo's) or through a VRM's humanoid map, and turned in
+ * The joints idle motion and the startle's head pull move, found through a VRM's humanoid map,
+ * the roles the file names, or by name — spec/bones.json, the table add-breathing reads too,
+ * resolved as it resolves it ({@link resolveNames}) — and turned in
  * **model space**: a rotation about +X bends a joint forward, about +Y turns it to the
  * character's left, about +Z leans it to its right (the character stands at the origin facing
  * +Z, Y up). Each joint keeps its rest rotation; a pose is applied on top of it:
@@ -20,6 +21,7 @@
 import { Euler, Quaternion, Vector3, type Object3D } from "three";
 import type { VRM } from "@pixiv/three-vrm";
 
+import BONES from "../../spec/bones.json";
 import type { Angles } from "./idle.js";
 
 /** The roles a rig can fill. */
@@ -37,109 +39,116 @@ export type Role = (typeof ROLES)[number];
 
 const FINGER = /^(index|middle|ring|pinky|little)/i;
 
-/**
- * Bone names per role, compared without case, prefixes (`mixamorig:`, `Armature|`, Rigify's
- * `DEF-`) or separators (`_ . - ` and spaces), first match wins: the default character (Unreal
- * mannequin names), Mixamo and Ready Player Me, Blender/Rigify (`upper_arm.L`), Unity-style
- * (`UpperArmL`, `Torso`, `Abdomen`), VRoid (`J_Bip_L_UpperArm`), Character Creator
- * (`CC_Base_L_Upperarm`), DAZ (`lShldrBend`, `chestUpper`).
- */
-const NAMES: Record<Role, string[]> = {
-  spine: ["spine01", "spine", "jbipcspine", "ccbasewaist", "abdomen", "abdomenlower", "torso"],
-  chest: [
-    "spine03",
-    "spine2",
-    "upperchest",
-    "spine02",
-    "spine1",
-    "chest",
-    "jbipcupperchest",
-    "jbipcchest",
-    "ccbasespine02",
-    "ccbasespine01",
-    "chestupper",
-    "chestlower",
-    "abdomenupper",
-    "spine001",
-  ],
-  neck: ["neck01", "neck", "jbipcneck", "ccbasenecktwist01", "necklower", "neck001"],
-  head: ["head", "jbipchead", "ccbasehead"],
-  upperArmL: [
-    "upperarml",
-    "leftarm",
-    "leftupperarm",
-    "lupperarm",
-    "jbiplupperarm",
-    "ccbaselupperarm",
-    "lshldrbend",
-    "lshldr",
-    "upperarmleft",
-  ],
-  upperArmR: [
-    "upperarmr",
-    "rightarm",
-    "rightupperarm",
-    "rupperarm",
-    "jbiprupperarm",
-    "ccbaserupperarm",
-    "rshldrbend",
-    "rshldr",
-    "upperarmright",
-  ],
-  lowerArmL: [
-    "lowerarml",
-    "leftforearm",
-    "forearml",
-    "leftlowerarm",
-    "llowerarm",
-    "lforearm",
-    "jbipllowerarm",
-    "ccbaselforearm",
-    "lforearmbend",
-    "lowerarmleft",
-  ],
-  lowerArmR: [
-    "lowerarmr",
-    "rightforearm",
-    "forearmr",
-    "rightlowerarm",
-    "rlowerarm",
-    "rforearm",
-    "jbiprlowerarm",
-    "ccbaserforearm",
-    "rforearmbend",
-    "lowerarmright",
-  ],
+/** spec/bones.json's name rules, compiled (the table add-breathing's bones.py reads too). */
+const NAMES = {
+  namespace: new RegExp(BONES.names.namespace),
+  prefix: new RegExp(BONES.names.prefix, "i"),
+  centre: new RegExp(BONES.names.centre),
+  duplicate: new RegExp(BONES.names.duplicate),
+  drop: new RegExp(BONES.names.drop, "g"),
+  sides: BONES.sides.map((s) => new RegExp(s.pattern, s.ignore_case ? "i" : "")),
+  numbered: new RegExp(BONES.spine_chain.numbered, "i"),
+  blender: new RegExp(BONES.spine_chain.blender, "i"),
+  fingers: new RegExp(BONES.fingers),
 };
-
-const VRM_ROLE: Record<Role, string[]> = {
-  spine: ["spine"],
-  chest: ["upperChest", "chest"],
-  neck: ["neck"],
-  head: ["head"],
-  upperArmL: ["leftUpperArm"],
-  upperArmR: ["rightUpperArm"],
-  lowerArmL: ["leftLowerArm"],
-  lowerArmR: ["rightLowerArm"],
-};
+const CENTRAL = BONES.central as Record<string, string[]>;
+const SIDED = BONES.sided as Record<string, string[]>;
+/** The viewer's joints → the roles (spec/bones.json's) that fill them, first found wins. */
+const VRM_ROLE = BONES.viewer as Record<Role, string[]>;
 
 const VRM_FINGERS = ["Index", "Middle", "Ring", "Little"].flatMap((f) =>
   ["Proximal", "Intermediate", "Distal"].map((p) => f + p),
 );
 
-function key(name: string): string {
-  return name
-    .replace(/^.*[:|]/, "")
-    .replace(/^mixamorig/i, "")
-    .toLowerCase();
+/** The bone's own name: without its namespace (`mixamorig:`, `Armature|`) and scheme
+ * prefixes (`DEF-`, `J_Bip_`, `CC_Base_`, `Bip01 ` …). */
+export function stripPrefix(name: string): string {
+  let base = name.replace(NAMES.namespace, "").trim();
+  for (let k = 0; k < BONES.names.prefix_passes; k++) base = base.replace(NAMES.prefix, "");
+  return base;
 }
 
-/** A bone name as the roles' names are written: {@link key}, without Rigify's `def-` and
- * without separators. */
-function roleKey(name: string): string {
-  return key(name)
-    .replace(/^(def|org)-/, "")
-    .replace(/[\s._-]/g, "");
+/** Lower case, alphanumerics only, prefixes and VRoid's centre mark removed. */
+export function normalise(name: string): string {
+  return stripPrefix(name).replace(NAMES.centre, "").toLowerCase().replace(NAMES.drop, "");
+}
+
+/** The side (`left`, `right` or null) and normalised base of a bone name. */
+export function sideAndBase(name: string): [string | null, string] {
+  const raw = stripPrefix(name).replace(NAMES.duplicate, "").replace(NAMES.centre, "");
+  for (const pattern of NAMES.sides) {
+    const m = pattern.exec(raw);
+    if (!m) continue;
+    const [a, b] = [m[1], m[2]];
+    const [token, rest] = ["left", "right", "l", "r"].includes(a.toLowerCase()) ? [a, b] : [b, a];
+    return [
+      token.toLowerCase().startsWith("l") ? "left" : "right",
+      rest.toLowerCase().replace(NAMES.drop, ""),
+    ];
+  }
+  return [null, raw.toLowerCase().replace(NAMES.drop, "")];
+}
+
+/** A joint offered to {@link resolveNames}: its name and how many ancestors it has. */
+export interface Named {
+  name: string;
+  depth: number;
+}
+
+/**
+ * The humanoid roles (spec/bones.json's `roles`) → index into `joints`, from the joints' names,
+ * as add-breathing resolves them (respira.avatar.bones.by_name): a Blender metarig's spine chain
+ * when there is no neck; each central role the first of its bases any joint has (a joint has
+ * one role); numbered spines for a spine and chest still missing; each side's parts likewise.
+ * Among joints with the same base the one nearest the root (then the first) wins.
+ */
+export function resolveNames(joints: readonly Named[]): Record<string, number> {
+  const bones: Record<string, number> = {};
+  const taken = () => new Set(Object.values(bones));
+  const pick = (m: number[]) =>
+    m.reduce((best, i) => (joints[i].depth < joints[best].depth ? i : best), m[0]);
+  const byDepth = (a: number, b: number) => joints[a].depth - joints[b].depth || a - b;
+  const all = joints.map((_, i) => i).filter((i) => joints[i].name);
+  const norm = all.map((i) => normalise(joints[i].name));
+  const normOf = new Map(all.map((i, k) => [i, norm[k]]));
+  const chain = all.filter((i) => NAMES.numbered.test(stripPrefix(joints[i].name)));
+  const hasNeck = norm.some((n) => n.startsWith("neck"));
+  const blender = all.filter((i) => NAMES.blender.test(stripPrefix(joints[i].name))).sort(byDepth);
+  const roles = BONES.spine_chain.blender_roles;
+  if (!hasNeck && blender.length >= BONES.spine_chain.blender_length) {
+    roles.forEach((r, k) => (bones[r] = blender[k]));
+    if (blender.length > roles.length) bones.head = blender[blender.length - 1];
+  }
+  for (const [role, bases] of Object.entries(CENTRAL)) {
+    if (role in bones) continue;
+    for (const base of bases) {
+      const used = taken();
+      const m = all.filter((i) => normOf.get(i) === base && !used.has(i));
+      if (m.length) {
+        bones[role] = pick(m);
+        break;
+      }
+    }
+  }
+  const used = taken();
+  const numbered = chain.filter((i) => !used.has(i) && normOf.get(i) !== "spine").sort(byDepth);
+  if (numbered.length) {
+    if (!("spine" in bones)) bones.spine = numbered[0];
+    if (!("chest" in bones) && (numbered.length > 1 || "spine" in bones))
+      bones.chest = numbered[numbered.length - 1];
+  }
+  const sided = new Map<string, number[]>();
+  for (const i of all) {
+    const [side, base] = sideAndBase(joints[i].name);
+    if (side) sided.set(`${side} ${base}`, [...(sided.get(`${side} ${base}`) ?? []), i]);
+  }
+  for (const [part, bases] of Object.entries(SIDED)) {
+    for (const side of ["left", "right"]) {
+      const m = bases.map((b) => sided.get(`${side} ${b}`)).find((x) => x !== undefined);
+      if (m) bones[side + part] = pick(m);
+    }
+  }
+  return bones;
 }
 
 /** Radians: an upper arm further than this from straight down is turned to hang. */
@@ -199,19 +208,22 @@ export class Rig {
       this.hangArms();
       return;
     }
-    const byName = new Map<string, Object3D>();
-    const byRole = new Map<string, Object3D>();
+    // the file's own names (GLTFLoader keeps them in userData.name; `name` is sanitised)
+    const joints: (Named & { node: Object3D })[] = [];
     root.traverse((o) => {
       if ((o as { isBone?: boolean }).isBone || o.type === "Object3D" || o.type === "Group") {
-        const k = key(o.name);
-        if (k && !byName.has(k)) byName.set(k, o);
-        const r = roleKey(o.name);
-        if (r && !byRole.has(r)) byRole.set(r, o);
+        const own = o.userData?.name;
+        const name = typeof own === "string" && own ? own : o.name;
+        let depth = 0;
+        for (let p = o.parent; p; p = p.parent) depth++;
+        if (name) joints.push({ name, depth, node: o });
       }
     });
+    const found = resolveNames(joints);
     for (const role of ROLES) {
       const named = VRM_ROLE[role].map((r) => humanoid?.get(r)).find((o) => o !== undefined);
-      const node = named ?? NAMES[role].map((name) => byRole.get(name)).find((o) => o !== undefined);
+      const index = VRM_ROLE[role].map((r) => found[r]).find((i) => i !== undefined);
+      const node = named ?? (index === undefined ? undefined : joints[index].node);
       if (node) this.joints[role] = new Joint(node);
     }
     for (const [upper, lower] of [
@@ -223,9 +235,13 @@ export class Rig {
       const child = u.node.children.find((c) => (c as { isBone?: boolean }).isBone || c.children.length > 0);
       if (child) this.joints[lower] = new Joint(child);
     }
-    for (const [k, node] of byName) {
+    const seen = new Set<string>();
+    for (const { name, node } of joints) {
       // default character: index_01_l …; Mixamo: lefthandindex1 …
-      const m = /^(?:(left|right)hand)?(index|middle|ring|pinky)(?:_0)?([123])(?:_([lr]))?$/.exec(k);
+      const k = stripPrefix(name).toLowerCase();
+      if (seen.has(k)) continue;
+      seen.add(k);
+      const m = NAMES.fingers.exec(k);
       if (!m || !FINGER.test(m[2])) continue;
       const side = m[1] ? (m[1] === "left" ? "l" : "r") : m[4];
       if (side === "l") this.fingersL.push(new Joint(node));

@@ -15,7 +15,8 @@ export interface Skeleton {
   id: string;
   nodes: [string | null, number, Kind][];
   python: { roles: Record<string, number>; scheme: string };
-  viewer?: Record<string, number>;
+  viewer: Record<string, number>;
+  shared: Record<string, number>;
 }
 
 export const SKELETONS = (fixture as { skeletons: Skeleton[] }).skeletons;

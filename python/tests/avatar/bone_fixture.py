@@ -8,8 +8,10 @@
 * the real avatars of ``$RESPIRA_TEST_AVATARS`` (names and hierarchy only);
 * one joint per name generated from spec/bones.json's bases in every scheme's spelling.
 
-Each node is ``[name or null, parent index or -1, kind]`` with kind ``j`` (a skin joint),
-``m`` (a mesh node) or ``n`` (another node). Regenerate with
+Per skeleton ``python`` and ``viewer`` are what the two resolvers found before spec/bones.json
+(kept), ``shared`` what add-breathing's resolver finds now with every role of the table
+(rewritten each time). Each node is ``[name or null, parent index or -1, kind]`` with kind
+``j`` (a skin joint), ``m`` (a mesh node) or ``n`` (another node). Regenerate with
 ``.venv/bin/python python/tests/avatar/bone_fixture.py [--record] [--viewer FILE]``: ``--record``
 stores what add-breathing's resolver finds now (as ``python``), ``--viewer`` what the viewer's
 found (as ``viewer``, from the file ``RECORD_BONES=1 npx vitest run test/record-bones.test.ts``
@@ -194,6 +196,16 @@ def doc_of(nodes: list) -> dict:
     return {"asset": {"version": "2.0"}, "nodes": out, "skins": [{"joints": joints}] if joints else []}
 
 
+def shared_roles(nodes: list) -> dict[str, int]:
+    """Every role of spec/bones.json the names give (lower arms included): what the viewer's
+    resolveNames must find on the same joints."""
+    from respira.avatar import bones
+
+    doc = doc_of(nodes)
+    joints = bones.skin_joints(doc) or list(range(len(nodes)))
+    return dict(sorted(bones.by_name(doc, joints, bones.parents_of(doc))[0].items()))
+
+
 def python_roles(nodes: list) -> dict:
     """add-breathing's by-name stage on a fixture skeleton: role → node index, and the scheme."""
     from respira.avatar import bones
@@ -217,6 +229,7 @@ def main(argv: list[str]) -> None:
             s["python"] = python_roles(s["nodes"])
         else:
             s["python"] = prev["python"]
+        s["shared"] = shared_roles(s["nodes"])
         if viewer is not None:
             s["viewer"] = viewer[s["id"]]
         elif "viewer" in prev:
@@ -224,8 +237,10 @@ def main(argv: list[str]) -> None:
     doc = {
         "description": "Skeletons run through both bone-name resolvers (python/tests/avatar/bone_fixture.py "
         "writes them); `python`: what add-breathing's by-name stage found (role → node index), "
-        "`viewer`: what viewer/src/rig.ts found (role → node index), recorded from the code before "
-        "spec/bones.json (test_bone_parity.py and viewer/test/rig.test.ts compare against them).",
+        "`viewer`: what viewer/src/rig.ts found (role → node index), both recorded from the code before "
+        "spec/bones.json; `shared`: every role the table gives on the skin joints, as add-breathing "
+        "resolves them now (test_bone_parity.py checks it is current, viewer/test/rig.test.ts that "
+        "the viewer's resolveNames and rig agree).",
         "skeletons": skels,
     }
     OUT.write_text(json.dumps(doc, indent=None, separators=(",", ":")).replace('{"id"', '\n{"id"') + "\n")

@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from bone_fixture import OUT, doc_of, generated_names, python_roles
+from bone_fixture import OUT, doc_of, generated_names, python_roles, shared_roles
 
 from respira.avatar import bones
 from respira.library import spec_dir
@@ -59,3 +59,9 @@ def test_lower_arms_are_found_for_the_viewer_only():
     found, _ = bones.by_name(doc, [0, 1], bones.parents_of(doc))
     assert found == {"leftUpperArm": 0, "leftLowerArm": 1}
     assert "leftLowerArm" not in bones.ROLES
+
+
+@pytest.mark.parametrize("s", FIXTURE, ids=[s["id"] for s in FIXTURE])
+def test_the_fixtures_shared_roles_are_current(s):
+    """``shared`` is what the viewer's resolveNames is checked against: this resolver's answer."""
+    assert shared_roles(s["nodes"]) == s["shared"]
