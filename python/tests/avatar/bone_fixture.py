@@ -220,6 +220,9 @@ def python_roles(nodes: list) -> dict:
 def main(argv: list[str]) -> None:
     old = {s["id"]: s for s in json.loads(OUT.read_text())["skeletons"]} if OUT.is_file() else {}
     skels = skeletons()
+    made = {s["id"] for s in skels}
+    # skeletons that cannot be made here (no $RESPIRA_TEST_AVATARS, no built character) are kept
+    skels += [{"id": i, "nodes": s["nodes"]} for i, s in old.items() if i not in made]
     viewer = None
     if "--viewer" in argv:  # what viewer/test/record-bones.test.ts wrote (RECORD_BONES=1)
         viewer = json.loads(Path(argv[argv.index("--viewer") + 1]).read_text())
