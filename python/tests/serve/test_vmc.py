@@ -63,6 +63,16 @@ def test_frames_reach_a_vmc_receiver_with_the_streamed_weights():
             async def go():
                 async with connect(server.url) as ws:
                     await ask(ws, {"id": "alice", "op": "set_balance", "balance": 0.9, "ramp": 0.05})
+                    # alice breathes far above bob's panic (5–20 %), so a frame of hers is known by its value
+                    depth = {
+                        "op": "set_depth",
+                        "low": 0.6,
+                        "high": 0.9,
+                        "transition": "immediate",
+                        "ramp": 0.05,
+                    }
+                    await ask(ws, {"id": "alice", **depth})
+                    await asyncio.sleep(0.2)  # her glide over before bob exists and frames are kept
                     await ask(
                         ws, {"id": "bob", "op": "set_pattern", "pattern": "panic", "transition": "immediate"}
                     )
@@ -97,7 +107,12 @@ def test_frames_reach_a_vmc_receiver_with_the_streamed_weights():
     bob_frames = {round(f["weights"]["breathChest"], 5) for f in frames if f["id"] == "bob"}
     alice_frames = {round(f["weights"]["breathChest"], 5) for f in frames if f["id"] == "alice"}
     got = {round(v, 5) for v in bob}
-    assert got & bob_frames and not (got & alice_frames - bob_frames)
+    assert got & bob_frames
+    # none of alice's: her chest weight is ≥ 0.6 once her 0.05 s glide is over (before bob exists;
+    # a receiver sent every character would get hundreds of hers), bob's at most 0.2 (matching
+    # values by equality was flaky: at 5 decimals two breathers' values coincide now and then, and
+    # VMC sends frames outside the subscription's 1.5 s too)
+    assert min(alice_frames) > 0.5 and max(got) <= 0.2 + 1e-6, (min(alice_frames), max(got))
 
 
 def test_no_receiver_listening_loses_frames_quietly():
