@@ -20,7 +20,7 @@ import numpy as np
 
 from ..breather import TARGETS, Breather
 from ..errors import CommandError, show
-from ..library import CONDITIONS, Affect, neutral
+from ..library import CONDITIONS, DEFAULT_PRESETS, Affect, neutral
 from ..pattern import Pattern
 from ..speech import Utterance, load_utterance
 from .stimulus import (
@@ -128,6 +128,7 @@ def spoken_timeline(
         events,
         pattern,
         event,
+        stim.presets if stim else DEFAULT_PRESETS,
         speaking=speaking,
         speak_at=at,
         utterance=utterance,

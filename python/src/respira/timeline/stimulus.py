@@ -200,9 +200,10 @@ def timeline(
     event = stim.event if stim and condition == "expressive" else None
     if condition == "control":
         pattern = neutral()
-    tl = _sample(name, condition, pattern, event, event_time, duration, seconds, fps, seed, balance)
-    tl.presets = stim.presets if stim else presets
-    return tl
+    presets = stim.presets if stim else presets
+    return _sample(
+        name, condition, pattern, event, event_time, duration, seconds, fps, seed, balance, presets
+    )
 
 
 Moment = tuple[float, Callable[[Breather], None]]  # at this time, do this to the breather
@@ -249,11 +250,25 @@ def _sample(
     fps: float,
     seed: int,
     balance: float,
+    presets: str = DEFAULT_PRESETS,
 ) -> Timeline:
     n = round(seconds * fps) + 1
     t = np.arange(n, dtype=float) / fps
     breather = Breather(pattern, seed=seed, balance=balance)
     volume, weights, bal, events = sample(breather, t, event_moment(event, event_time))
     return Timeline(
-        name, condition, fps, seconds, duration, event_time, t, volume, weights, bal, events, pattern, event
+        name,
+        condition,
+        fps,
+        seconds,
+        duration,
+        event_time,
+        t,
+        volume,
+        weights,
+        bal,
+        events,
+        pattern,
+        event,
+        presets,
     )
